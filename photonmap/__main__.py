@@ -1,0 +1,160 @@
+"""The command line: ``python -m photonmap render cornell``.
+
+Sub-commands:
+
+- ``render SCENE``: render a scene to a PNG, with the linear image beside it (.npy, .hdr),
+  a progress bar, and a table of the plan and the seconds each pass took;
+- ``scenes``: list the scenes that ``render`` finds by name.
+
+A scene that cannot be rendered stops the command before any photon is traced, with one
+line naming the file, the entry and the reason, and exit status 2.
+"""
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from .render import MODES, RenderSettings, render
+from .gather import FILTERS
+from .image import save_image
+from .scene import SceneError, list_scenes, load_scene
+
+
+def image_size(text):
+    """``256x256`` -> (256, 256), for --size."""
+    try:
+        width, height = (int(part) for part in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--size {text!r}: expected WIDTHxHEIGHT, "
+                                         "like 256x256") from None
+    if width < 1 or height < 1:
+        raise argparse.ArgumentTypeError(f"--size {text!r}: width and height must be at "
+                                         "least 1 pixel")
+    return width, height
+
+
+def positive_int(text):
+    try:
+        value = int(text.replace("_", ""))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must not be negative")
+    return value
+
+
+def add_render_options(parser):
+    """The options every command that renders shares."""
+    parser.add_argument("scene", help="a scene name (see `python -m photonmap scenes`) or "
+                                      "the path of a .toml scene file")
+    parser.add_argument("--photons", type=positive_int, metavar="N",
+                        help="photons emitted for the global photon map "
+                             "(default: the scene's [render] table, else 200000)")
+    parser.add_argument("--k", type=positive_int, metavar="K",
+                        help="photons in each radiance estimate (default: the scene's, "
+                             "else 100)")
+    parser.add_argument("--spp", type=positive_int, metavar="S",
+                        help="jittered samples per pixel (default: the scene's, else 16)")
+    parser.add_argument("--gather-spp", type=positive_int, metavar="G",
+                        help="how many of the samples per pixel look up the photon map "
+                             "(default: min(spp, 4))")
+    parser.add_argument("--max-radius", type=float, metavar="R",
+                        help="the largest gather radius in scene units "
+                             "(default: 0.1 x the scene's size)")
+    parser.add_argument("--filter", choices=FILTERS, help="the gather filter "
+                                                          "(default: box)")
+    parser.add_argument("--size", type=image_size, metavar="WxH",
+                        help="image size in pixels (default: the scene camera's)")
+    parser.add_argument("--seed", type=positive_int, metavar="S",
+                        help="the seed every random number comes from (default: 1); the "
+                             "same seed gives the same image")
+    parser.add_argument("--workers", type=positive_int, metavar="W",
+                        help="threads for ray and photon batches (default: all cores); "
+                             "the image does not depend on it")
+    parser.add_argument("--no-progress", action="store_true",
+                        help="no progress bars (they go to stderr)")
+
+
+def settings_from(arguments, scene):
+    width, height = arguments.size or (None, None)
+    if arguments.spp == 0:
+        raise SceneError("--spp", "spp", "must be at least 1 sample per pixel")
+    return RenderSettings.for_scene(
+        scene, photons=arguments.photons, k=arguments.k, spp=arguments.spp,
+        gather_spp=arguments.gather_spp, max_radius=arguments.max_radius,
+        filter=arguments.filter, width=width, height=height, seed=arguments.seed,
+        workers=arguments.workers or None, mode=getattr(arguments, "mode", None))
+
+
+def report(result, written, seconds):
+    """The plan and the seconds per pass, as a table."""
+    lines = ["", "plan:"] + [f"  {line}" for line in result.plan]
+    lines += ["", f"  {'pass':<32}{'seconds':>9}"]
+    lines += [f"  {name:<32}{value:9.2f}" for name, value in result.timings.items()]
+    lines += [f"  {'total (wall)':<32}{seconds:9.2f}", ""]
+    lines += [f"wrote {path}" for path in written]
+    return "\n".join(lines)
+
+
+def command_render(arguments):
+    scene = load_scene(arguments.scene)
+    settings = settings_from(arguments, scene)
+    start = time.perf_counter()
+    result = render(scene, settings, progress=not arguments.no_progress)
+    out = Path(arguments.out) if arguments.out else Path(f"{scene.name}.png")
+    written = save_image(out, result.image)
+    print(f"{scene.name}: {settings.width or scene.camera.width}x"
+          f"{settings.height or scene.camera.height}, mode {result.settings.mode}, "
+          f"{result.settings.photons:,} photons, k {result.settings.k}, "
+          f"{result.settings.spp} spp, seed {result.settings.seed}")
+    print(report(result, written, time.perf_counter() - start))
+    return 0
+
+
+def command_scenes(arguments):
+    scenes = list_scenes()
+    width = max(len(name) for name, _ in scenes)
+    for name, description in scenes:
+        print(f"{name:<{width}}  {description}")
+    return 0
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(
+        prog="python -m photonmap",
+        description="Jensen's photon mapping in NumPy: render the scenes of the course.")
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    render_parser = commands.add_parser(
+        "render", help="render a scene to a PNG (and .npy, .hdr beside it)",
+        description="Render SCENE with photon mapping: pass 1 shoots and stores photons, "
+                    "pass 2 traces from the camera with shadow rays for direct light and "
+                    "the photon map for indirect light. Writes OUT (a PNG, sRGB) and the "
+                    "linear float32 image beside it as .npy and .hdr, and prints the plan "
+                    "and the seconds each pass took.")
+    add_render_options(render_parser)
+    render_parser.add_argument("--mode", choices=MODES,
+                               help="full: Jensen's render; photons: the global photon map "
+                                    "alone, direct photons included (default: full)")
+    render_parser.add_argument("--out", metavar="PATH",
+                               help="the PNG to write (default: SCENE.png here)")
+    render_parser.set_defaults(run=command_render)
+
+    scenes_parser = commands.add_parser("scenes", help="list the scenes found by name")
+    scenes_parser.set_defaults(run=command_scenes)
+    return parser
+
+
+def main(argv=None):
+    parser = build_parser()
+    arguments = parser.parse_args(argv)
+    try:
+        return arguments.run(arguments)
+    except SceneError as error:
+        print(f"photonmap: error: {error}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,118 @@
+"""Step 5, the radiance estimate: what the photons near a point say about its light.
+
+The lecture: *"The radiance reflected at x is estimated from the photons within a sphere
+of radius r around x: each photon's power, weighted by the BRDF, divided by the area of
+the disc, pi r^2"*:
+
+    L_r(x, w) ~ 1/(pi r^2) * sum_p f_r(x, w_p, w) * dPhi_p
+
+For a diffuse surface f_r = rho_d / pi is constant, so the sum is the irradiance estimate
+``E(x) ~ sum_p dPhi_p / (pi r^2)`` [W/m^2] times ``rho_d / pi``.
+
+- The sphere is the one holding the k nearest photons (r = distance to the k-th), but no
+  larger than ``max_radius``; where fewer than k photons lie within ``max_radius``, r is
+  ``max_radius`` itself, since that is the disc that was searched.
+- A photon counts only if its surface normal agrees with the query's normal
+  (``n_p . n >= cos_max``): photons on the other side of a thin wall, or on the other
+  wall of a corner, do not leak into this surface. (The disc still has area pi r^2, so
+  an estimate within r of a corner is biased low: the lecture's "edge bias".)
+- Filters weight photons by their distance d_p: ``box`` (w = 1), ``cone``
+  (w = 1 - d_p / (k_c r), normalised by 1 - 2 / (3 k_c), Jensen eq. 7.6 with k_c = 1) and
+  ``gaussian`` (Jensen eq. 7.7, alpha = 0.918, beta = 1.953).
+- Where no photon is found the estimate is 0, not NaN.
+"""
+
+import numpy as np
+
+QUERY_BATCH = 1 << 15          # query points per kd-tree call: bounds the memory of k results
+FILTERS = ("box", "cone", "gaussian")
+CONE_K = 1.0
+GAUSS_ALPHA, GAUSS_BETA = 0.918, 1.953
+DEFAULT_NORMAL_COS = 0.9       # photons whose normal is within ~26 degrees of the query's
+
+
+def filter_weights(distance, radius, kind):
+    """Weight w_p of a photon at ``distance`` (n, k) in a disc of ``radius`` (n, 1).
+
+    The weights are normalised so that a uniform photon density gives the same estimate
+    under every filter.
+    """
+    if kind == "box":
+        return np.ones_like(distance)
+    if kind == "cone":
+        return (1.0 - distance / (CONE_K * radius)) / (1.0 - 2.0 / (3.0 * CONE_K))
+    if kind == "gaussian":
+        falloff = 1.0 - np.exp(-GAUSS_BETA * distance**2 / (2.0 * radius**2))
+        return GAUSS_ALPHA * (1.0 - falloff / (1.0 - np.exp(-GAUSS_BETA)))
+    raise ValueError(f"unknown filter {kind!r}: choose one of {', '.join(FILTERS)}")
+
+
+def irradiance_estimate(photon_map, position, normal, *, k, max_radius, filter="box",
+                        normal_cos=DEFAULT_NORMAL_COS, workers=-1):
+    """Photon flux density E(x) ~ sum_p w_p dPhi_p / (pi r^2) at arrays of points.
+
+    Parameters
+    ----------
+    photon_map : store.PhotonMap
+    position : (n, 3) float64, query points x [m]
+    normal : (n, 3) float64, unit normals at x, on the side the light is wanted from
+    k : int, photons per estimate
+    max_radius : float, the largest search radius [m]
+    filter : "box", "cone" or "gaussian"
+    normal_cos : float, least n_p . n for a photon to count
+    workers : int, threads for the kd-tree (-1: all cores)
+
+    Returns
+    -------
+    irradiance : (n, 3) float64 [W/m^2]; 0 where no photon is found
+    radius : (n,) float64, the radius r used [m]
+    """
+    n = len(position)
+    irradiance = np.zeros((n, 3))
+    radius = np.full(n, float(max_radius))
+    if n == 0 or len(photon_map) == 0 or k <= 0:
+        return irradiance, radius
+    filter_weights(np.zeros((1, 1)), np.ones((1, 1)), filter)     # an unknown filter fails now
+    k = int(min(k, len(photon_map)))
+    photon_normal = photon_map.normal
+    photon_power = photon_map.power
+    floor = 1e-4 * float(max_radius)      # photons piled at one point: no division by 0
+
+    for start in range(0, n, QUERY_BATCH):
+        stop = min(start + QUERY_BATCH, n)
+        distance, index = photon_map.tree.query(position[start:stop], k=k,
+                                                distance_upper_bound=max_radius,
+                                                workers=workers)
+        distance = distance.reshape(stop - start, k)
+        index = index.reshape(stop - start, k)
+        found = index < len(photon_map)                           # (b, k)
+        safe = np.where(found, index, 0)
+        # The disc: out to the k-th photon, or the whole max_radius if fewer were found
+        r = np.where(found[:, -1], distance[:, -1], max_radius)
+        r = np.maximum(r, floor)
+        # The normal test keeps photons from leaking through walls and corners
+        agree = np.einsum("bkj,bj->bk", photon_normal[safe], normal[start:stop])
+        counts = found & (agree >= normal_cos)
+        weight = np.where(counts, filter_weights(np.where(found, distance, 0.0), r[:, None],
+                                                 filter), 0.0)
+        flux = np.einsum("bk,bkj->bj", weight, photon_power[safe].astype(np.float64))
+        irradiance[start:stop] = flux / (np.pi * r * r)[:, None]
+        radius[start:stop] = r
+    return irradiance, radius
+
+
+def radiance_estimate(photon_map, position, normal, reflectance, *, k, max_radius,
+                      filter="box", normal_cos=DEFAULT_NORMAL_COS, workers=-1):
+    """Reflected radiance of a diffuse surface from the photon map.
+
+    ``L_r(x) ~ (rho_d / pi) * sum_p w_p dPhi_p / (pi r^2)``; ``reflectance`` (n, 3) is rho_d.
+    The other parameters are those of :func:`irradiance_estimate`.
+
+    Returns
+    -------
+    (n, 3) float64 [W / (m^2 sr)]
+    """
+    irradiance, _ = irradiance_estimate(photon_map, position, normal, k=k,
+                                        max_radius=max_radius, filter=filter,
+                                        normal_cos=normal_cos, workers=workers)
+    return reflectance / np.pi * irradiance

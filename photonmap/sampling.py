@@ -1,0 +1,171 @@
+"""Sampling: directions and points, each with its pdf.
+
+Every sampler here is a pure function of uniform numbers ``u`` in [0, 1), so it can be
+checked on known points and by a chi-square test; each comes with its pdf and, where one
+exists, its inverse (pbrt's triple: ``SampleCosineHemisphere``, ``CosineHemispherePDF``,
+``InvertCosineHemisphereSample``). The functions that draw random numbers take a
+``numpy.random.Generator`` and only pass its draws to a sampler.
+
+Directions about a normal are built in a local frame where the normal is +z; the
+function :func:`to_world` turns them into world space.
+"""
+
+import numpy as np
+
+
+# Cosine-weighted hemisphere: p(w) = cos(theta) / pi
+
+def sample_cosine_hemisphere(u):
+    """Directions on the +z hemisphere with density cos(theta)/pi (Malley's method).
+
+    A uniform point on the unit disc, lifted to the hemisphere:
+    ``r = sqrt(u1)``, ``phi = 2 pi u2``, ``w = (r cos phi, r sin phi, sqrt(1 - r^2))``.
+
+    Parameters
+    ----------
+    u : (n, 2) float64 in [0, 1)
+
+    Returns
+    -------
+    direction : (n, 3) float64, unit vectors with z >= 0
+    """
+    r = np.sqrt(u[:, 0])
+    phi = 2.0 * np.pi * u[:, 1]
+    z = np.sqrt(np.maximum(0.0, 1.0 - u[:, 0]))
+    return np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
+
+
+def cosine_hemisphere_pdf(cos_theta):
+    """Solid-angle density of :func:`sample_cosine_hemisphere`: cos(theta)/pi, 0 below."""
+    return np.maximum(cos_theta, 0.0) / np.pi
+
+
+def invert_cosine_hemisphere_sample(direction):
+    """The ``u`` that :func:`sample_cosine_hemisphere` maps to ``direction`` (n, 3)."""
+    u1 = direction[:, 0] ** 2 + direction[:, 1] ** 2
+    u2 = np.mod(np.arctan2(direction[:, 1], direction[:, 0]), 2.0 * np.pi) / (2.0 * np.pi)
+    return np.stack([u1, u2], axis=1)
+
+
+# Uniform sphere: p(w) = 1 / (4 pi)
+
+def sample_uniform_sphere(u):
+    """Directions uniform on the unit sphere: ``z = 1 - 2 u1``, ``phi = 2 pi u2``.
+
+    Parameters
+    ----------
+    u : (n, 2) float64 in [0, 1)
+
+    Returns
+    -------
+    direction : (n, 3) float64, unit vectors
+    """
+    z = 1.0 - 2.0 * u[:, 0]
+    r = np.sqrt(np.maximum(0.0, 1.0 - z * z))
+    phi = 2.0 * np.pi * u[:, 1]
+    return np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
+
+
+def uniform_sphere_pdf(n):
+    """Solid-angle density of :func:`sample_uniform_sphere`: 1/(4 pi), for n directions."""
+    return np.full(n, 1.0 / (4.0 * np.pi))
+
+
+def invert_uniform_sphere_sample(direction):
+    """The ``u`` that :func:`sample_uniform_sphere` maps to ``direction`` (n, 3)."""
+    u1 = (1.0 - direction[:, 2]) / 2.0
+    u2 = np.mod(np.arctan2(direction[:, 1], direction[:, 0]), 2.0 * np.pi) / (2.0 * np.pi)
+    return np.stack([u1, u2], axis=1)
+
+
+# Uniform cone about +z: p(w) = 1 / (2 pi (1 - cos theta_max))
+
+def sample_uniform_cone(u, cos_theta_max):
+    """Directions uniform in the cone of half-angle theta_max about +z.
+
+    ``cos theta = 1 - u1 (1 - cos theta_max)``, ``phi = 2 pi u2``.
+
+    Parameters
+    ----------
+    u : (n, 2) float64 in [0, 1)
+    cos_theta_max : float or (n,) float64
+
+    Returns
+    -------
+    direction : (n, 3) float64, unit vectors
+    """
+    cos_theta = 1.0 - u[:, 0] * (1.0 - cos_theta_max)
+    sin_theta = np.sqrt(np.maximum(0.0, 1.0 - cos_theta * cos_theta))
+    phi = 2.0 * np.pi * u[:, 1]
+    return np.stack([sin_theta * np.cos(phi), sin_theta * np.sin(phi), cos_theta], axis=1)
+
+
+def uniform_cone_pdf(cos_theta_max):
+    """Solid-angle density of :func:`sample_uniform_cone`: 1 / (2 pi (1 - cos theta_max))."""
+    return 1.0 / (2.0 * np.pi * (1.0 - np.asarray(cos_theta_max, dtype=np.float64)))
+
+
+# Uniform points on a triangle and on the square [-1, 1]^2
+
+def sample_triangle_barycentric(u):
+    """Barycentric coordinates (b0, b1, b2) uniform over a triangle's area.
+
+    The square-root map: ``b0 = 1 - sqrt(u1)``, ``b1 = u2 sqrt(u1)``, ``b2 = 1 - b0 - b1``.
+
+    Parameters
+    ----------
+    u : (n, 2) float64 in [0, 1)
+
+    Returns
+    -------
+    barycentric : (n, 3) float64, rows sum to 1
+    """
+    s = np.sqrt(u[:, 0])
+    b0 = 1.0 - s
+    b1 = u[:, 1] * s
+    return np.stack([b0, b1, 1.0 - b0 - b1], axis=1)
+
+
+def sample_square(u):
+    """Points uniform on the square [-1, 1]^2 (the rectangle shape before placing), pdf 1/4."""
+    return 2.0 * u - 1.0
+
+
+# Frames: local (normal = +z) to world
+
+def orthonormal_basis(normal):
+    """Two unit tangents (t, b) with (t, b, normal) right-handed, for unit normals (n, 3).
+
+    Duff et al. 2017, "Building an orthonormal basis, revisited": no branch, no
+    division by zero, continuous except at normal_z = -1 where the sign flips.
+    """
+    x, y, z = normal[:, 0], normal[:, 1], normal[:, 2]
+    sign = np.where(z >= 0.0, 1.0, -1.0)
+    a = -1.0 / (sign + z)
+    b = x * y * a
+    tangent = np.stack([1.0 + sign * x * x * a, sign * b, -sign * x], axis=1)
+    bitangent = np.stack([b, sign + y * y * a, -y], axis=1)
+    return tangent, bitangent
+
+
+def to_world(local, normal):
+    """Turn local directions (n, 3), +z being the normal, into world space about ``normal``."""
+    tangent, bitangent = orthonormal_basis(normal)
+    return (local[:, 0:1] * tangent + local[:, 1:2] * bitangent
+            + local[:, 2:3] * normal)
+
+
+def cosine_directions(normal, *, rng):
+    """Cosine-weighted directions about unit normals (n, 3): the diffuse bounce."""
+    return to_world(sample_cosine_hemisphere(rng.random((len(normal), 2))), normal)
+
+
+def normalize(v):
+    """Unit vectors along the rows of ``v`` (n, 3); zero rows stay zero."""
+    length = np.sqrt(np.einsum("ij,ij->i", v, v))
+    return v / np.where(length > 0.0, length, 1.0)[:, None]
+
+
+def dot(a, b):
+    """Row-wise dot product of two (n, 3) arrays."""
+    return np.einsum("ij,ij->i", a, b)

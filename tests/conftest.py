@@ -1,0 +1,89 @@
+"""Shared test set-up: the implementation under test, and NumPy's floating-point traps.
+
+Students' assignments: every test of a lecture step takes the module it tests from the
+``impl`` fixture, never by importing it directly. By default that is the reference
+module (``photonmap.gather``); a student points the same tests at their own file with
+
+    pytest tests/test_gather.py --impl gather=path/to/my_gather.py
+
+or through the environment: ``PHOTONMAP_IMPL_GATHER=path/to/my_gather.py pytest ...``.
+The file implements the same functions as ``photonmap/gather.py`` and may import the
+rest of the package (``from photonmap.sampling import dot``).
+"""
+
+import importlib
+import importlib.util
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+STEPS = ("emit", "scatter", "store", "gather", "caustics", "sampling", "optics")
+DATA = Path(__file__).parent / "data"
+
+
+def pytest_addoption(parser):
+    parser.addoption("--impl", action="append", default=[], metavar="STEP=PATH",
+                     help="run STEP's tests against the module in PATH instead of "
+                          f"photonmap.STEP (STEP is one of {', '.join(STEPS)}); may be "
+                          "given more than once")
+
+
+def implementations(config):
+    """{step: path} from --impl options and PHOTONMAP_IMPL_<STEP> variables."""
+    chosen = {}
+    for step in STEPS:
+        value = os.environ.get(f"PHOTONMAP_IMPL_{step.upper()}")
+        if value:
+            chosen[step] = value
+    for option in config.getoption("--impl"):
+        step, _, path = option.partition("=")
+        if step not in STEPS or not path:
+            raise pytest.UsageError(f"--impl {option}: expected STEP=PATH with STEP one "
+                                    f"of {', '.join(STEPS)}")
+        chosen[step] = path
+    return chosen
+
+
+def load_module(step, path):
+    path = Path(path).resolve()
+    if not path.exists():
+        raise pytest.UsageError(f"--impl {step}={path}: no such file")
+    spec = importlib.util.spec_from_file_location(f"student_{step}", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="session")
+def impl(request):
+    """impl("gather") -> the gather module under test (the reference or a student's)."""
+    chosen = implementations(request.config)
+    cache = {}
+
+    def get(step):
+        if step not in cache:
+            if step in chosen:
+                cache[step] = load_module(step, chosen[step])
+            else:
+                cache[step] = importlib.import_module(f"photonmap.{step}")
+        return cache[step]
+
+    return get
+
+
+def pytest_report_header(config):
+    chosen = implementations(config)
+    if chosen:
+        return "implementations under test: " + ", ".join(f"{s}={p}" for s, p in chosen.items())
+    return None
+
+
+@pytest.fixture(autouse=True)
+def floating_point_traps():
+    """No stage may silently make NaN or Inf: division by zero, invalid operations and
+    overflow raise during every test (underflow to zero is harmless and allowed)."""
+    with np.errstate(divide="raise", invalid="raise", over="raise", under="ignore"):
+        yield
+
