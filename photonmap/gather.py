@@ -18,7 +18,9 @@ For a diffuse surface f_r = rho_d / pi is constant, so the sum is the irradiance
   an estimate within r of a corner is biased low: the lecture's "edge bias".)
 - Filters weight photons by their distance d_p: ``box`` (w = 1), ``cone``
   (w = 1 - d_p / (k_c r), normalised by 1 - 2 / (3 k_c), Jensen eq. 7.6 with k_c = 1) and
-  ``gaussian`` (Jensen eq. 7.7, alpha = 0.918, beta = 1.953).
+  ``gaussian`` (the shape of Jensen's eq. 7.7 with beta = 1.953,
+  ``w = 1 - (1 - exp(-beta d_p^2 / (2 r^2))) / (1 - exp(-beta))``, normalised here in closed
+  form so that, like the others, its integral over the disc is pi r^2).
 - Where no photon is found the estimate is 0, not NaN.
 """
 
@@ -27,7 +29,11 @@ import numpy as np
 QUERY_BATCH = 1 << 15          # query points per kd-tree call: bounds the memory of k results
 FILTERS = ("box", "cone", "gaussian")
 CONE_K = 1.0
-GAUSS_ALPHA, GAUSS_BETA = 0.918, 1.953
+GAUSS_BETA = 1.953
+# integral of the gaussian's shape over the unit disc, divided by pi (u = (d / r)^2):
+# int_0^1 [1 - (1 - exp(-beta u / 2)) / (1 - exp(-beta))] du
+GAUSS_NORM = 1.0 - (1.0 - 2.0 / GAUSS_BETA * (1.0 - np.exp(-GAUSS_BETA / 2.0))) / (
+    1.0 - np.exp(-GAUSS_BETA))
 DEFAULT_NORMAL_COS = 0.9       # photons whose normal is within ~26 degrees of the query's
 
 
@@ -43,7 +49,7 @@ def filter_weights(distance, radius, kind):
         return (1.0 - distance / (CONE_K * radius)) / (1.0 - 2.0 / (3.0 * CONE_K))
     if kind == "gaussian":
         falloff = 1.0 - np.exp(-GAUSS_BETA * distance**2 / (2.0 * radius**2))
-        return GAUSS_ALPHA * (1.0 - falloff / (1.0 - np.exp(-GAUSS_BETA)))
+        return (1.0 - falloff / (1.0 - np.exp(-GAUSS_BETA))) / GAUSS_NORM
     raise ValueError(f"unknown filter {kind!r}: choose one of {', '.join(FILTERS)}")
 
 
@@ -73,6 +79,7 @@ def irradiance_estimate(photon_map, position, normal, *, k, max_radius, filter="
     if n == 0 or len(photon_map) == 0 or k <= 0:
         return irradiance, radius
     filter_weights(np.zeros((1, 1)), np.ones((1, 1)), filter)     # an unknown filter fails now
+    fewer_than_k = k > len(photon_map)      # then no disc can hold k photons
     k = int(min(k, len(photon_map)))
     photon_normal = photon_map.normal
     photon_power = photon_map.power
@@ -88,7 +95,7 @@ def irradiance_estimate(photon_map, position, normal, *, k, max_radius, filter="
         found = index < len(photon_map)                           # (b, k)
         safe = np.where(found, index, 0)
         # The disc: out to the k-th photon, or the whole max_radius if fewer were found
-        r = np.where(found[:, -1], distance[:, -1], max_radius)
+        r = np.where(found[:, -1] & ~fewer_than_k, distance[:, -1], max_radius)
         r = np.maximum(r, floor)
         # The normal test keeps photons from leaking through walls and corners
         agree = np.einsum("bkj,bj->bk", photon_normal[safe], normal[start:stop])

@@ -50,7 +50,10 @@ def load_module(step, path):
     path = Path(path).resolve()
     if not path.exists():
         raise pytest.UsageError(f"--impl {step}={path}: no such file")
-    spec = importlib.util.spec_from_file_location(f"student_{step}", path)
+    # Named inside the package, so that a file with the package's relative imports
+    # (photonmap/gather.py itself: ``from .sampling import dot``) loads as well as a
+    # student's file with absolute ones.
+    spec = importlib.util.spec_from_file_location(f"photonmap.student_{step}", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module

@@ -1,0 +1,77 @@
+"""The photon map: arrays and kd-tree, bytes per photon, .npz round trip, and the tree's
+neighbours against a brute-force distance matrix."""
+
+import numpy as np
+import pytest
+
+from photonmap.scatter import PhotonRecords
+
+
+def random_records(n, seed=0):
+    rng = np.random.default_rng(seed)
+    normal = rng.normal(size=(n, 3))
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    return PhotonRecords(position=rng.random((n, 3)), direction=-normal,
+                         power=rng.random((n, 3)) * 1e-3, normal=normal,
+                         bounces=rng.integers(0, 5, n).astype(np.uint8),
+                         path=rng.integers(0, 3, n).astype(np.uint8))
+
+
+@pytest.fixture
+def store(impl):
+    return impl("store")
+
+
+def test_map_holds_the_records_as_float32(store):
+    records = random_records(1000)
+    photon_map = store.PhotonMap.from_records(records)
+    assert len(photon_map) == 1000
+    assert photon_map.position.shape == (1000, 3)
+    assert np.allclose(photon_map.position, records.position, atol=1e-6)
+    assert np.allclose(photon_map.power, records.power, rtol=1e-6)
+    assert np.array_equal(photon_map.bounces, records.bounces)
+    assert np.array_equal(photon_map.path, records.path)
+    assert np.allclose(photon_map.total_power, records.power.sum(axis=0), rtol=1e-5)
+
+
+def test_a_mask_selects_photons(store):
+    records = random_records(1000)
+    indirect = records.bounces >= 1
+    photon_map = store.PhotonMap.from_records(records, indirect)
+    assert len(photon_map) == int(indirect.sum())
+    assert np.all(photon_map.bounces >= 1)
+
+
+def test_bytes_per_photon_add_up(store):
+    records = random_records(5000)
+    photon_map = store.PhotonMap.from_records(records)
+    arrays, tree, total = photon_map.bytes_per_photon()
+    assert arrays > 0 and tree > 0
+    assert total == pytest.approx(arrays + tree)
+    # cKDTree keeps at least a float64 copy of the points and an index: 32 bytes
+    assert tree >= 32
+    assert arrays * len(photon_map) == pytest.approx(photon_map.array_bytes())
+
+
+def test_save_and_load_round_trip(store, tmp_path):
+    photon_map = store.PhotonMap.from_records(random_records(777))
+    path = tmp_path / "map.npz"
+    photon_map.save(path)
+    loaded = store.PhotonMap.load(path)
+    for name in ("position", "direction", "power", "normal", "bounces", "path"):
+        assert np.array_equal(getattr(loaded, name), getattr(photon_map, name))
+    distance, index = loaded.tree.query([0.5, 0.5, 0.5], k=3)
+    assert np.all(np.diff(distance) >= 0)
+
+
+def test_tree_neighbours_match_brute_force(store):
+    photon_map = store.PhotonMap.from_records(random_records(3000, seed=1))
+    rng = np.random.default_rng(2)
+    query = rng.random((50, 3))
+    k = 20
+    distance, index = photon_map.tree.query(query, k=k)
+    position = photon_map.position.astype(np.float64)
+    matrix = np.linalg.norm(query[:, None, :] - position[None, :, :], axis=2)   # (50, 3000)
+    brute = np.sort(matrix, axis=1)[:, :k]
+    assert np.allclose(distance, brute, rtol=1e-12)
+    assert np.allclose(np.take_along_axis(matrix, index, axis=1), brute, rtol=1e-12)
