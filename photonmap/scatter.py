@@ -31,6 +31,13 @@ its path type: ``DIRECT`` (L D), ``CAUSTIC`` (L S+ D, every bounce specular) or
 
 A bounce cap ends the paths that are still alive after ``max_bounces`` hits; the power
 they carried is reported (:attr:`ScatterStats.cut_power`), not silently lost.
+
+Same seed, same photons. Each photon draws its random numbers from the generator of its
+*seed chunk*: the ``SEED_CHUNK`` consecutive photons of a light it belongs to, each chunk
+seeded from one ``SeedSequence``. A photon draws four numbers at every bounce (the roulette,
+two for a diffuse direction, one for Fresnel), used or not, so what it does depends only
+on its own chunk, never on how chunks are grouped into batches (``PHOTON_BATCH``) or how
+many threads run them; the records come back sorted by photon, then by bounce.
 """
 
 from concurrent.futures import ThreadPoolExecutor
@@ -38,15 +45,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .emit import emit_from_light, photon_counts
+from .emit import Photons, emit_from_light, photon_counts
 from .optics import facing, fresnel_dielectric, reflect, refract
-from .sampling import cosine_directions, dot
+from .sampling import dot, sample_cosine_hemisphere, to_world
 
 DIRECT, CAUSTIC, INDIRECT = 0, 1, 2        # path types of a stored photon
 PATH_NAMES = {DIRECT: "direct (L D)", CAUSTIC: "caustic (L S+ D)",
               INDIRECT: "indirect (L ..D D)"}
 DEFAULT_MAX_BOUNCES = 256
-PHOTON_BATCH = 1 << 16                      # photons per batch: the unit of seeding
+SEED_CHUNK = 1 << 12                        # photons per generator: the unit of seeding
+PHOTON_BATCH = 1 << 16                      # photons traced together: the unit of work
+UNIFORMS_PER_BOUNCE = 4                     # roulette, diffuse direction (2), Fresnel
 
 
 @dataclass(frozen=True)
@@ -157,6 +166,26 @@ def survivor_power(power, reflectance, probability):
     return power * reflectance / np.where(probability > 0.0, probability, 1.0)[:, None]
 
 
+def draw_uniforms(generators, chunk, count):
+    """``count`` uniform numbers in [0, 1) for each live photon, from its chunk's generator.
+
+    Parameters
+    ----------
+    generators : list of numpy.random.Generator, one per seed chunk
+    chunk : (n,) int64, ascending, the seed chunk of each live photon
+    count : int, numbers per photon
+
+    Returns
+    -------
+    (n, count) float64
+    """
+    if len(generators) == 1:
+        return generators[0].random((len(chunk), count))
+    bounds = np.searchsorted(chunk, np.arange(len(generators) + 1))
+    return np.concatenate([g.random((bounds[c + 1] - bounds[c], count))
+                           for c, g in enumerate(generators)]).reshape(-1, count)
+
+
 def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCES):
     """Scatter photons through the scene until each is absorbed or escapes.
 
@@ -165,16 +194,24 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
     scene : Scene
     tracer : trace.RayTracer over the same scene
     photons : emit.Photons, as they leave the lights
-    rng : numpy.random.Generator
+    rng : numpy.random.Generator, or a list of them, one per ``SEED_CHUNK`` consecutive
+        photons (the last chunk may be shorter), as :func:`shoot_photons` passes
     max_bounces : int, the bounce cap; the power it cuts is reported
 
     Returns
     -------
-    records : PhotonRecords, one row per diffuse hit
+    records : PhotonRecords, one row per diffuse hit, sorted by photon, then by bounce
     stats : ScatterStats
     """
+    generators = [rng] if isinstance(rng, np.random.Generator) else list(rng)
     position, direction, power = photons.position, photons.direction, photons.power
     path = np.full(len(photons), DIRECT, dtype=np.uint8)
+    photon = np.arange(len(photons))                    # which emitted photon each one is
+    if len(generators) == 1:
+        chunk = np.zeros(len(photons), dtype=np.int64)
+    else:
+        chunk = photon // SEED_CHUNK
+    stored_photon = []
     diffuse, specular, transmission = scene.diffuse, scene.specular, scene.transmission
     ior = scene.ior
     origin = position
@@ -193,6 +230,7 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
         escaped_power += power[escaped].sum(axis=0)
         keep = hits.hit
         hits, direction, power, path = hits.select(keep), direction[keep], power[keep], path[keep]
+        photon, chunk = photon[keep], chunk[keep]
         material = hits.material
         normal = facing(hits.shading_normal, direction)               # (n, 3)
         geometric = facing(hits.geometric_normal, direction)
@@ -204,10 +242,12 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
                                      normal[stored],
                                      np.full(int(stored.sum()), bounces, dtype=np.uint8),
                                      path[stored]))
+        stored_photon.append(photon[stored])
 
         # Russian roulette: absorbed, reflected or refracted
         p_d, p_s, p_t = roulette_probabilities(power, rho_d, rho_s, rho_t)
-        xi = rng.random(len(power))
+        u = draw_uniforms(generators, chunk, UNIFORMS_PER_BOUNCE)     # (n, 4)
+        xi = u[:, 0]
         is_diffuse = xi < p_d
         is_specular = (xi >= p_d) & (xi < p_d + p_s)
         is_refracted = (xi >= p_d + p_s) & (xi < p_d + p_s + p_t)
@@ -220,7 +260,7 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
         new_power = np.zeros_like(power)
         # Diffuse: a cosine-weighted direction about the shading normal
         new_direction[is_diffuse] = diffuse_bounce(normal[is_diffuse], geometric[is_diffuse],
-                                                   rng=rng)
+                                                   u[is_diffuse, 1:3])
         new_power[is_diffuse] = survivor_power(power[is_diffuse], rho_d[is_diffuse],
                                                p_d[is_diffuse])
         # Specular: the mirror direction
@@ -230,7 +270,7 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
         # Refracted: through a dielectric, reflected or refracted by the Fresnel equations
         new_direction[is_refracted] = dielectric_bounce(
             direction[is_refracted], hits.shading_normal[is_refracted],
-            ior[material[is_refracted]], rng=rng)
+            ior[material[is_refracted]], u[is_refracted, 3])
         new_power[is_refracted] = survivor_power(power[is_refracted], rho_t[is_refracted],
                                                  p_t[is_refracted])
 
@@ -239,9 +279,15 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
         path = np.where(is_diffuse, INDIRECT,
                         np.where(path == INDIRECT, INDIRECT, CAUSTIC)).astype(np.uint8)
         direction, power, path = new_direction[alive], new_power[alive], path[alive]
+        photon, chunk = photon[alive], chunk[alive]
         origin = tracer.leave(hits.select(alive), direction)
 
-    records = PhotonRecords.concatenate(records) if records else empty_records()
+    if records:
+        # Each photon's hits together, in the order it made them (the sort is stable)
+        order = np.argsort(np.concatenate(stored_photon), kind="stable")
+        records = PhotonRecords.concatenate(records).select(order)
+    else:
+        records = empty_records()
     stats = ScatterStats(
         emitted=len(photons), emitted_power=photons.power.sum(axis=0), stored=len(records),
         escaped_power=escaped_power, cut=len(power),
@@ -250,22 +296,24 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
     return records, stats
 
 
-def diffuse_bounce(normal, geometric, *, rng):
+def diffuse_bounce(normal, geometric, u):
     """Cosine-weighted directions about the shading normal, kept above the surface.
 
-    With smooth normals a few directions can fall below the geometric surface; they are
-    mirrored back across its tangent plane.
+    ``u`` (n, 2) are the uniform numbers of the cosine sampler. With smooth normals a few
+    directions can fall below the geometric surface; they are mirrored back across its
+    tangent plane.
     """
-    direction = cosine_directions(normal, rng=rng)
+    direction = to_world(sample_cosine_hemisphere(u), normal)
     below = dot(direction, geometric)
     return direction - np.where(below < 0.0, 2.0 * below, 0.0)[:, None] * geometric
 
 
-def dielectric_bounce(direction, shading_normal, ior, *, rng):
+def dielectric_bounce(direction, shading_normal, ior, u):
     """Reflected with probability F (Fresnel), refracted otherwise (Snell's law).
 
     ``ior`` (n,) is the index of the material; a ray arriving from the back of the surface
-    is leaving the material, so eta = 1 / ior for it.
+    is leaving the material, so eta = 1 / ior for it. ``u`` (n,) uniform in [0, 1)
+    chooses: reflected where u < F.
     """
     entering = dot(direction, shading_normal) < 0.0
     eta = np.where(entering, ior, 1.0 / ior)
@@ -273,7 +321,7 @@ def dielectric_bounce(direction, shading_normal, ior, *, rng):
     fresnel = fresnel_dielectric(-dot(direction, normal), eta)
     refracted, _ = refract(direction, normal, eta)
     reflected = reflect(direction, normal)
-    return np.where((rng.random(len(direction)) < fresnel)[:, None], reflected, refracted)
+    return np.where((u < fresnel)[:, None], reflected, refracted)
 
 
 def empty_records():
@@ -284,52 +332,63 @@ def empty_records():
 
 # The whole photon pass, in batches seeded from one SeedSequence
 
-def photon_batches(scene, count):
-    """The work of a photon pass as (light, photons in the batch, power per photon).
+def photon_batches(scene, count, batch=None):
+    """The work of a photon pass as (light, chunk sizes, first chunk, power per photon).
 
-    Each light's ``n_l`` photons are cut into batches of at most PHOTON_BATCH; each photon
-    carries Phi_l / n_l whatever its batch.
+    Each light's ``n_l`` photons are cut into seed chunks of SEED_CHUNK (the last one of
+    a light may be shorter), numbered across all lights; consecutive chunks of one light
+    are grouped into batches of about ``batch`` photons (default PHOTON_BATCH). Each photon
+    carries Phi_l / n_l whatever its chunk or batch.
     """
-    batches = []
+    chunks_per_batch = max(1, (batch or PHOTON_BATCH) // SEED_CHUNK)
+    batches, first = [], 0
     for light, n in zip(scene.lights, photon_counts(scene.lights, count)):
-        for start in range(0, int(n), PHOTON_BATCH):
-            batches.append((light, min(PHOTON_BATCH, int(n) - start), light.power / n))
+        n = int(n)
+        sizes = [min(SEED_CHUNK, n - start) for start in range(0, n, SEED_CHUNK)]
+        for group in range(0, len(sizes), chunks_per_batch):
+            batch_sizes = sizes[group:group + chunks_per_batch]
+            batches.append((light, batch_sizes, first, light.power / n))
+            first += len(batch_sizes)
     return batches
 
 
 def shoot_photons(scene, tracer, count, *, seed, max_bounces=DEFAULT_MAX_BOUNCES,
-                  workers=2, progress=None):
+                  workers=2, progress=None, batch=None):
     """Emit ``count`` photons from the scene's lights and scatter them (steps 1 and 2).
 
-    The work is cut into batches (:func:`photon_batches`), each with its own generator
-    spawned from ``seed`` (an int or a ``numpy.random.SeedSequence``), and the batches run on ``workers``
-    threads; their results are joined in batch order, so the same seed gives the same
-    photons whatever the number of workers.
+    The photons are cut into seed chunks, each with its own generator spawned from
+    ``seed`` (an int or a ``numpy.random.SeedSequence``), grouped into batches of about
+    ``batch`` photons (default PHOTON_BATCH, :func:`photon_batches`) that run on
+    ``workers`` threads; their results are joined in batch order, so the same seed gives
+    the same photons whatever the number of workers or the batch size.
 
     Returns
     -------
     records : PhotonRecords
     stats : ScatterStats
     """
-    batches = photon_batches(scene, count)
+    batches = photon_batches(scene, count, batch)
     if not isinstance(seed, np.random.SeedSequence):
         seed = np.random.SeedSequence(seed)
-    seeds = seed.spawn(len(batches))
+    seeds = seed.spawn(sum(len(sizes) for _, sizes, _, _ in batches))
 
-    def run(batch_and_seed):
-        (light, n, photon_power), batch_seed = batch_and_seed
-        rng = np.random.default_rng(batch_seed)
-        photons = emit_from_light(light, n, photon_power, rng=rng, offset=tracer.epsilon)
-        result = trace_photons(scene, tracer, photons, rng=rng, max_bounces=max_bounces)
+    def run(work):
+        light, sizes, first, photon_power = work
+        generators = [np.random.default_rng(s) for s in seeds[first:first + len(sizes)]]
+        photons = Photons.concatenate([
+            emit_from_light(light, n, photon_power, rng=g, offset=tracer.epsilon)
+            for n, g in zip(sizes, generators)])
+        result = trace_photons(scene, tracer, photons, rng=generators,
+                               max_bounces=max_bounces)
         if progress is not None:
-            progress(n)
+            progress(sum(sizes))
         return result
 
     if workers > 1 and len(batches) > 1:
         with ThreadPoolExecutor(workers) as pool:
-            results = list(pool.map(run, zip(batches, seeds)))
+            results = list(pool.map(run, batches))
     else:
-        results = [run(item) for item in zip(batches, seeds)]
+        results = [run(work) for work in batches]
     if not results:
         return empty_records(), ScatterStats.total([], max_bounces)
     records = PhotonRecords.concatenate([r[0] for r in results])
