@@ -1,0 +1,109 @@
+"""The rendering pass against closed forms and against an independent renderer.
+
+- pbrt's closed sphere: radius 1, reflectance 0.5, a point light of intensity pi at the
+  centre. Direct: E = I / R^2 = pi, L = rho E / pi = 0.5; each bounce multiplies by rho,
+  so L = rho I / (pi R^2 (1 - rho)) = 1 everywhere.
+- The Cornell box against Mitsuba 3's path tracer (tests/data/cornell-256.npy, 8192 spp,
+  box pixel filter). At 64x64 the reference is the mean of its 4x4 pixel blocks, which is
+  exactly what a 64x64 jittered render estimates.
+"""
+
+import numpy as np
+import pytest
+
+from photonmap import RenderSettings, load_scene, render
+from photonmap.image import relative_mse
+from photonmap.scene import scene_from_dict
+
+from conftest import DATA
+
+
+def closed_sphere(reflectance=0.5, intensity=np.pi):
+    return scene_from_dict({
+        "camera": {"position": [0, 0, 0], "look_at": [0, 0, -1], "fov": 90,
+                   "width": 16, "height": 16},
+        "materials": {"grey": {"diffuse": reflectance}},
+        "shapes": [{"type": "sphere", "radius": 1, "material": "grey", "subdivisions": 5}],
+        "lights": [{"type": "point", "position": [0, 0, 0], "intensity": float(intensity)}],
+    })
+
+
+def test_closed_sphere_has_radiance_one():
+    # Measured over seeds 1-5 (100k photons, k 100, 4 spp): image means 0.996-1.005,
+    # per-pixel standard deviation 0.04, extremes 0.87-1.15. Bounds: the mean within
+    # 0.015 (4x the seed-to-seed spread), every pixel within 0.25 (6 sigma).
+    result = render(closed_sphere(), RenderSettings(photons=100_000, k=100, spp=4, seed=7))
+    assert result.image.mean() == pytest.approx(1.0, abs=0.015)
+    assert np.all(np.abs(result.image - 1.0) < 0.25)
+
+
+def test_direct_light_alone_in_the_sphere_is_half():
+    # Without photons, only the shadow rays: L = rho I / (pi R^2) = 0.5, exactly but for
+    # the tessellation (faces at most 0.2% inside the unit sphere at subdivision 5).
+    result = render(closed_sphere(), RenderSettings(photons=0, spp=1, seed=1))
+    assert np.allclose(result.image, 0.5, rtol=5e-3)
+
+
+@pytest.fixture(scope="module")
+def reference_64():
+    reference = np.load(DATA / "cornell-256.npy").astype(np.float64)
+    return reference.reshape(64, 4, 64, 4, 3).mean(axis=(1, 3))
+
+
+def test_cornell_matches_mitsuba_at_reduced_settings(reference_64):
+    # 64x64, 200k photons, k 100, 16 spp (4 of them gathering). Measured over seeds 1-5:
+    # relative MSE 0.0031-0.0041, channel means 0.984-1.000 of the reference. Bounds:
+    # relative MSE 0.0055 and channel means within 2.5%.
+    scene = load_scene("cornell")
+    result = render(scene, RenderSettings.for_scene(scene, photons=200_000, k=100, spp=16,
+                                                   gather_spp=4, width=64, height=64,
+                                                   seed=11))
+    assert relative_mse(result.image, reference_64) < 0.0055
+    ratio = result.image.reshape(-1, 3).mean(axis=0) / reference_64.reshape(-1, 3).mean(axis=0)
+    assert np.all(np.abs(ratio - 1) < 0.025), ratio
+
+
+def test_the_light_shows_its_radiance():
+    scene = load_scene("cornell")
+    result = render(scene, RenderSettings.for_scene(scene, photons=20_000, spp=4,
+                                                   width=64, height=64, seed=2))
+    # the centre of the light, seen from below: L_e plus the little light its white
+    # surface reflects
+    light_pixel = result.image[9, 32]
+    emission = np.array([18.387, 13.9873, 6.75357])
+    assert np.all(light_pixel >= emission) and np.all(light_pixel < emission + 0.5)
+
+
+def test_photons_mode_shows_the_whole_map():
+    # The global map looked at directly estimates direct and indirect light together:
+    # its image mean agrees with the full render's (measured over seeds 1-5: ratios
+    # 0.9999-1.0031; bound 1.5%), and the plan says direct light was left out.
+    scene = load_scene("cornell")
+    settings = dict(photons=200_000, k=100, spp=8, width=32, height=32, seed=3)
+    full = render(scene, RenderSettings.for_scene(scene, **settings))
+    photons = render(scene, RenderSettings.for_scene(scene, mode="photons", **settings))
+    assert photons.image.mean() == pytest.approx(full.image.mean(), rel=0.015)
+    assert any("direct light: left out" in line for line in photons.plan)
+    assert any("caustic map: left out" in line for line in full.plan)
+
+
+def test_same_seed_same_image_whatever_the_workers():
+    scene = load_scene("cornell")
+    settings = dict(photons=150_000, k=50, spp=2, width=32, height=32, seed=4)
+    one = render(scene, RenderSettings.for_scene(scene, workers=1, **settings))
+    two = render(scene, RenderSettings.for_scene(scene, workers=2, **settings))
+    again = render(scene, RenderSettings.for_scene(scene, workers=2, **settings))
+    assert np.array_equal(one.image, two.image)
+    assert np.array_equal(two.image, again.image)
+    other = render(scene, RenderSettings.for_scene(scene, **dict(settings, seed=5)))
+    assert not np.array_equal(other.image, two.image)
+
+
+def test_timings_and_plan_are_kept_on_the_result():
+    scene = load_scene("cornell")
+    result = render(scene, RenderSettings.for_scene(scene, photons=10_000, spp=1,
+                                                   width=16, height=16))
+    assert {"emit + scatter", "store (kd-tree)", "eye rays",
+            "gather (photon map)"} <= set(result.timings)
+    assert all(seconds >= 0 for seconds in result.timings.values())
+    assert result.photon_stats.emitted == 10_000
