@@ -4,7 +4,9 @@ Sub-commands:
 
 - ``render SCENE``: render a scene to a PNG, with the linear image beside it (.npy, .hdr),
   a progress bar, and a table of the plan and the seconds each pass took;
-- ``scenes``: list the scenes that ``render`` finds by name.
+- ``scenes``: list the scenes that ``render`` finds by name;
+- ``assignment STEP --out my_STEP.py``: write a lecture step's module with its function
+  bodies taken out, for a student to fill in (see ``photonmap/assignment.py``).
 
 A scene that cannot be rendered stops the command before any photon is traced, with one
 line naming the file, the entry and the reason, and exit status 2.
@@ -112,6 +114,25 @@ def command_render(arguments):
     return 0
 
 
+def command_assignment(arguments):
+    from .assignment import AssignmentError, write_assignment
+
+    out = Path(arguments.out or f"my_{arguments.step}.py")
+    if out.exists() and not arguments.force:
+        print(f"photonmap: error: assignment {arguments.step}: {out} exists; give --force "
+              "to overwrite it", file=sys.stderr)
+        return 2
+    try:
+        blanked = write_assignment(arguments.step, out)
+    except AssignmentError as error:
+        print(f"photonmap: error: {error}", file=sys.stderr)
+        return 2
+    print(f"wrote {out}: {len(blanked)} functions to write: {', '.join(blanked)}")
+    print(f"test it with: pytest tests/test_{arguments.step}.py "
+          f"--impl {arguments.step}={out}")
+    return 0
+
+
 def command_scenes(arguments):
     scenes = list_scenes()
     width = max(len(name) for name, _ in scenes)
@@ -143,6 +164,21 @@ def build_parser():
 
     scenes_parser = commands.add_parser("scenes", help="list the scenes found by name")
     scenes_parser.set_defaults(run=command_scenes)
+
+    from .assignment import STEPS as ASSIGNMENT_STEPS
+    assignment_parser = commands.add_parser(
+        "assignment", help="write a lecture step's module with the bodies taken out",
+        description="Write STEP's module (photonmap/STEP.py) for a student: imports, "
+                    "constants, classes, signatures and docstrings kept, every function "
+                    "body replaced by raise NotImplementedError naming what to write. "
+                    "Then `pytest tests/test_STEP.py --impl STEP=OUT` marks it.")
+    assignment_parser.add_argument("step", choices=ASSIGNMENT_STEPS, metavar="STEP",
+                                   help=f"one of {', '.join(ASSIGNMENT_STEPS)}")
+    assignment_parser.add_argument("--out", metavar="PATH",
+                                   help="the file to write (default: my_STEP.py here)")
+    assignment_parser.add_argument("--force", action="store_true",
+                                   help="overwrite OUT if it exists")
+    assignment_parser.set_defaults(run=command_assignment)
     return parser
 
 
