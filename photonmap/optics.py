@@ -94,3 +94,63 @@ def radiance_scale(eta):
 def facing(normal, direction):
     """The normal flipped to the side ``direction`` comes from: dot(direction, n) <= 0."""
     return np.where((dot(direction, normal) > 0.0)[:, None], -normal, normal)
+
+
+# Smooth surfaces with interpolated normals: both passes use these two
+
+def mirror_direction(direction, shading_normal, geometric_normal):
+    """Mirror reflection about the shading normal, kept on the side the ray came from.
+
+    With interpolated (smooth) normals a grazing ray can reflect about the shading normal
+    into the surface; there the geometric normal is used instead.
+
+    Parameters
+    ----------
+    direction : (n, 3) float64, unit directions of travel
+    shading_normal, geometric_normal : (n, 3) float64, unit normals, either side
+
+    Returns
+    -------
+    (n, 3) float64, unit reflected directions
+    """
+    geometric = facing(geometric_normal, direction)
+    shading = np.where((dot(shading_normal, geometric) < 0.0)[:, None], -shading_normal,
+                       shading_normal)
+    reflected = reflect(direction, shading)
+    below = dot(reflected, geometric) < 0.0
+    reflected[below] = reflect(direction[below], geometric[below])
+    return reflected
+
+
+def dielectric_interface(direction, shading_normal, geometric_normal, ior):
+    """What a ray meets at the smooth surface of a dielectric of index ``ior``.
+
+    Whether the ray enters or leaves the material is decided by the geometric normal,
+    which points out of the material (triangles are wound outward): a ray against it
+    enters, ``eta = ior / 1``; a ray along it leaves, ``eta = 1 / ior``. The directions
+    are computed about the shading normal turned to the ray's side.
+
+    Parameters
+    ----------
+    direction : (n, 3) float64, unit directions of travel
+    shading_normal, geometric_normal : (n, 3) float64, outward unit normals
+    ior : (n,) float64, the material's index of refraction (the outside is 1)
+
+    Returns
+    -------
+    reflected : (n, 3) float64, the mirror directions
+    refracted : (n, 3) float64, Snell's directions (the mirror ones under total internal
+        reflection)
+    fresnel : (n,) float64, the reflectance F (1 under total internal reflection)
+    eta : (n,) float64, n_t / n_i of this crossing; an eye ray's radiance takes
+        ``(1 - F) / eta^2`` (:func:`radiance_scale`), a photon's flux ``1 - F`` (its
+        probability)
+    """
+    entering = dot(direction, geometric_normal) < 0.0
+    eta = np.where(entering, ior, 1.0 / ior)
+    side = np.where(entering, 1.0, -1.0)
+    normal = side[:, None] * shading_normal              # towards the incoming ray
+    fresnel = fresnel_dielectric(-dot(direction, normal), eta)
+    refracted, _ = refract(direction, normal, eta)
+    reflected = mirror_direction(direction, shading_normal, geometric_normal)
+    return reflected, refracted, fresnel, eta

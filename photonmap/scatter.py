@@ -46,7 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .emit import Photons, emit_from_light, photon_counts
-from .optics import facing, fresnel_dielectric, reflect, refract
+from .optics import dielectric_interface, facing, mirror_direction
 from .sampling import dot, sample_cosine_hemisphere, to_world
 
 DIRECT, CAUSTIC, INDIRECT = 0, 1, 2        # path types of a stored photon
@@ -186,7 +186,8 @@ def draw_uniforms(generators, chunk, count):
                            for c, g in enumerate(generators)]).reshape(-1, count)
 
 
-def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCES):
+def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCES,
+                  caustic_only=False):
     """Scatter photons through the scene until each is absorbed or escapes.
 
     Parameters
@@ -197,6 +198,10 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
     rng : numpy.random.Generator, or a list of them, one per ``SEED_CHUNK`` consecutive
         photons (the last chunk may be shorter), as :func:`shoot_photons` passes
     max_bounces : int, the bounce cap; the power it cuts is reported
+    caustic_only : bool, for the caustic map (:mod:`caustics`): keep only L S+ D paths.
+        Only CAUSTIC photons are stored, and a photon whose roulette chooses a diffuse
+        bounce is dropped there (still counted as ``diffuse``): its path can no longer
+        be L S+ D. The roulette is the same, so the stored photons' power is unbiased.
 
     Returns
     -------
@@ -238,6 +243,8 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
         # Store at every hit on a surface with a diffuse part, before the roulette
         rho_d, rho_s, rho_t = diffuse[material], specular[material], transmission[material]
         stored = rho_d.max(axis=1) > 0.0
+        if caustic_only:
+            stored &= path == CAUSTIC
         records.append(PhotonRecords(hits.position[stored], direction[stored], power[stored],
                                      normal[stored],
                                      np.full(int(stored.sum()), bounces, dtype=np.uint8),
@@ -263,19 +270,24 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
                                                    u[is_diffuse, 1:3])
         new_power[is_diffuse] = survivor_power(power[is_diffuse], rho_d[is_diffuse],
                                                p_d[is_diffuse])
-        # Specular: the mirror direction
-        new_direction[is_specular] = reflect(direction[is_specular], normal[is_specular])
+        # Specular: the mirror direction (about the smooth normal, kept above the surface)
+        new_direction[is_specular] = mirror_direction(
+            direction[is_specular], hits.shading_normal[is_specular],
+            hits.geometric_normal[is_specular])
         new_power[is_specular] = survivor_power(power[is_specular], rho_s[is_specular],
                                                 p_s[is_specular])
         # Refracted: through a dielectric, reflected or refracted by the Fresnel equations
         new_direction[is_refracted] = dielectric_bounce(
             direction[is_refracted], hits.shading_normal[is_refracted],
-            ior[material[is_refracted]], u[is_refracted, 3])
+            hits.geometric_normal[is_refracted], ior[material[is_refracted]],
+            u[is_refracted, 3])
         new_power[is_refracted] = survivor_power(power[is_refracted], rho_t[is_refracted],
                                                  p_t[is_refracted])
 
         # The path type of the photons that go on
         alive = is_diffuse | is_specular | is_refracted
+        if caustic_only:
+            alive = is_specular | is_refracted
         path = np.where(is_diffuse, INDIRECT,
                         np.where(path == INDIRECT, INDIRECT, CAUSTIC)).astype(np.uint8)
         direction, power, path = new_direction[alive], new_power[alive], path[alive]
@@ -308,19 +320,17 @@ def diffuse_bounce(normal, geometric, u):
     return direction - np.where(below < 0.0, 2.0 * below, 0.0)[:, None] * geometric
 
 
-def dielectric_bounce(direction, shading_normal, ior, u):
+def dielectric_bounce(direction, shading_normal, geometric_normal, ior, u):
     """Reflected with probability F (Fresnel), refracted otherwise (Snell's law).
 
     ``ior`` (n,) is the index of the material; a ray arriving from the back of the surface
-    is leaving the material, so eta = 1 / ior for it. ``u`` (n,) uniform in [0, 1)
-    chooses: reflected where u < F.
+    (along the outward geometric normal) is leaving the material, so eta = 1 / ior for it
+    (:func:`optics.dielectric_interface`). ``u`` (n,) uniform in [0, 1) chooses: reflected
+    where u < F. The photon's power does not change: choosing with probability F is
+    itself the Fresnel weight, and flux takes no 1/eta^2 (that is radiance's).
     """
-    entering = dot(direction, shading_normal) < 0.0
-    eta = np.where(entering, ior, 1.0 / ior)
-    normal = facing(shading_normal, direction)
-    fresnel = fresnel_dielectric(-dot(direction, normal), eta)
-    refracted, _ = refract(direction, normal, eta)
-    reflected = reflect(direction, normal)
+    reflected, refracted, fresnel, _ = dielectric_interface(direction, shading_normal,
+                                                            geometric_normal, ior)
     return np.where((u < fresnel)[:, None], reflected, refracted)
 
 
