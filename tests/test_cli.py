@@ -1,0 +1,71 @@
+"""The command line as a user meets it: render writes PNG, .npy and .hdr and reports the
+plan and the seconds per pass; bad input is one line and exit status 2."""
+
+import subprocess
+import sys
+
+import matplotlib.image
+import numpy as np
+import pytest
+
+from photonmap.__main__ import main
+from photonmap.image import read_hdr
+
+
+def test_render_writes_png_npy_and_hdr(tmp_path, capsys):
+    out = tmp_path / "small.png"
+    status = main(["render", "cornell", "--photons", "20000", "--spp", "2", "--size",
+                   "48x32", "--seed", "3", "--out", str(out), "--no-progress"])
+    assert status == 0
+    linear = np.load(tmp_path / "small.npy")
+    assert linear.shape == (32, 48, 3) and linear.dtype == np.float32
+    assert np.all(np.isfinite(linear))
+    png = matplotlib.image.imread(out)
+    assert png.shape[:2] == (32, 48)
+    hdr = read_hdr(tmp_path / "small.hdr")
+    # RGBE keeps 8 bits of mantissa: within 1% of the brightest channel of each pixel
+    assert np.all(np.abs(hdr - linear) <= 0.01 * linear.max(axis=2, keepdims=True) + 1e-6)
+    printed = capsys.readouterr().out
+    for expected in ("plan:", "caustic map: left out", "emit + scatter", "total (wall)",
+                     "wrote"):
+        assert expected in printed
+
+
+def test_scenes_lists_each_scene_on_a_line(capsys):
+    assert main(["scenes"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert any(line.startswith("cornell ") for line in lines)
+
+
+@pytest.mark.parametrize("arguments, message", [
+    (["render", "no-such-scene"], "no such scene"),
+    (["render", "cornell", "--spp", "0"], "spp"),
+])
+def test_bad_input_is_one_line_and_exit_status_2(arguments, message, capsys):
+    assert main(arguments + ["--no-progress"]) == 2
+    error = capsys.readouterr().err.strip()
+    assert message in error and len(error.splitlines()) == 1
+
+
+def test_a_bad_size_is_refused_by_the_parser(capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(["render", "cornell", "--size", "0x10"])
+    assert exit_.value.code == 2
+    assert "--size" in capsys.readouterr().err
+
+
+def test_help_explains_every_option(capsys):
+    with pytest.raises(SystemExit):
+        main(["render", "--help"])
+    text = capsys.readouterr().out
+    for option in ("--photons", "--k", "--spp", "--size", "--seed", "--out", "--mode"):
+        assert option in text
+
+
+def test_python_dash_m_from_another_directory(tmp_path):
+    completed = subprocess.run(
+        [sys.executable, "-m", "photonmap", "render", "cornell", "--photons", "5000",
+         "--spp", "1", "--size", "16x16", "--out", "x.png", "--no-progress"],
+        cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert completed.returncode == 0, completed.stderr
+    assert (tmp_path / "x.png").exists() and (tmp_path / "x.hdr").exists()
