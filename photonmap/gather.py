@@ -81,7 +81,6 @@ def irradiance_estimate(photon_map, position, normal, *, k, max_radius, filter="
     filter_weights(np.zeros((1, 1)), np.ones((1, 1)), filter)     # an unknown filter fails now
     fewer_than_k = k > len(photon_map)      # then no disc can hold k photons
     k = int(min(k, len(photon_map)))
-    photon_normal = photon_map.normal
     photon_power = photon_map.power
     floor = 1e-4 * float(max_radius)      # photons piled at one point: no division by 0
 
@@ -98,7 +97,7 @@ def irradiance_estimate(photon_map, position, normal, *, k, max_radius, filter="
         r = np.where(found[:, -1] & ~fewer_than_k, distance[:, -1], max_radius)
         r = np.maximum(r, floor)
         # The normal test keeps photons from leaking through walls and corners
-        agree = np.einsum("bkj,bj->bk", photon_normal[safe], normal[start:stop])
+        agree = np.einsum("bkj,bj->bk", photon_map.normal_of(safe), normal[start:stop])
         counts = found & (agree >= normal_cos)
         weight = np.where(counts, filter_weights(np.where(found, distance, 0.0), r[:, None],
                                                  filter), 0.0)
