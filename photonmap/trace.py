@@ -88,6 +88,10 @@ class RayTracer:
         self.triangles = scene.triangles                          # (m, 3, 3) float64
         self.geometric_normal = face_normals(scene.triangles)    # (m, 3)
         self.vertex_normals = scene.vertex_normals               # (m, 3, 3)
+        # Flat triangles (every vertex normal is the face normal) need no interpolation
+        self.smooth = ~np.all(np.isclose(
+            np.einsum("mvj,mj->mv", scene.vertex_normals, self.geometric_normal), 1.0,
+            rtol=0.0, atol=1e-9), axis=1)                         # (m,) bool
         self.embree = rtcore_scene.EmbreeScene()
         mesh_construction.TriangleMesh(self.embree, scene.triangles.astype(np.float32))
 
@@ -130,13 +134,17 @@ class RayTracer:
         # Interpolate the hit point and the shading normal from the barycentrics
         position = (w[:, None] * vertices[:, 0] + u[:, None] * vertices[:, 1]
                     + v[:, None] * vertices[:, 2])
-        normals = self.vertex_normals[index]
-        shading = normalize(w[:, None] * normals[:, 0] + u[:, None] * normals[:, 1]
-                            + v[:, None] * normals[:, 2])
         geometric = self.geometric_normal[index]
-        # A shading normal on the other side of the surface (or zero) falls back to n_g
-        bad = dot(shading, geometric) <= 0.0
-        shading[bad] = geometric[bad]
+        shading = geometric.copy()
+        smooth = np.flatnonzero(self.smooth[index] & hit)
+        if len(smooth):
+            normals = self.vertex_normals[index[smooth]]          # (s, 3, 3)
+            interpolated = normalize(w[smooth, None] * normals[:, 0]
+                                     + u[smooth, None] * normals[:, 1]
+                                     + v[smooth, None] * normals[:, 2])
+            # A shading normal on the other side of the surface (or zero) falls back to n_g
+            keep = dot(interpolated, geometric[smooth]) > 0.0
+            shading[smooth[keep]] = interpolated[keep]
         miss = ~hit
         position[miss] = 0.0
         geometric = np.where(miss[:, None], 0.0, geometric)
