@@ -53,6 +53,7 @@ DIRECT, CAUSTIC, INDIRECT = 0, 1, 2        # path types of a stored photon
 PATH_NAMES = {DIRECT: "direct (L D)", CAUSTIC: "caustic (L S+ D)",
               INDIRECT: "indirect (L ..D D)"}
 DEFAULT_MAX_BOUNCES = 256
+MAX_BOUNCE_COUNT = 255                      # bounce counts are stored as uint8, saturated
 SEED_CHUNK = 1 << 12                        # photons per generator: the unit of seeding
 PHOTON_BATCH = 1 << 16                      # photons traced together: the unit of work
 UNIFORMS_PER_BOUNCE = 4                     # roulette, diffuse direction (2), Fresnel
@@ -68,7 +69,8 @@ class PhotonRecords:
     direction : (n, 3) float64, the photon's direction of flight as it arrived (unit)
     power : (n, 3) float64, the flux that arrived, per RGB channel [W]
     normal : (n, 3) float64, unit surface normal on the side the photon came from
-    bounces : (n,) uint8, surface hits before this one (0 = straight from the light)
+    bounces : (n,) uint8, surface hits before this one (0 = straight from the light;
+        255 = 255 or more)
     path : (n,) uint8, DIRECT, CAUSTIC or INDIRECT
     """
 
@@ -247,7 +249,7 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
             stored &= path == CAUSTIC
         records.append(PhotonRecords(hits.position[stored], direction[stored], power[stored],
                                      normal[stored],
-                                     np.full(int(stored.sum()), bounces, dtype=np.uint8),
+                                     np.full(int(stored.sum()), min(bounces, MAX_BOUNCE_COUNT), np.uint8),
                                      path[stored]))
         stored_photon.append(photon[stored])
 
