@@ -64,6 +64,12 @@ def add_render_options(parser):
     parser.add_argument("--max-radius", type=float, metavar="R",
                         help="the largest gather radius in scene units "
                              "(default: 0.1 x the scene's size)")
+    parser.add_argument("--caustic-photons", type=positive_int, metavar="N",
+                        help="photons aimed at mirrors and glass for the caustic map "
+                             "(default: the scene's, else 200000; 0: no caustic map)")
+    parser.add_argument("--gather-rays", type=positive_int, metavar="N",
+                        help="final-gathering rays per gather point (default: the "
+                             "scene's, else 0: the global map is looked up directly)")
     parser.add_argument("--filter", choices=FILTERS, help="the gather filter "
                                                           "(default: box)")
     parser.add_argument("--size", type=image_size, metavar="WxH",
@@ -85,6 +91,8 @@ def settings_from(arguments, scene):
     return RenderSettings.for_scene(
         scene, photons=arguments.photons, k=arguments.k, spp=arguments.spp,
         gather_spp=arguments.gather_spp, max_radius=arguments.max_radius,
+        caustic_photons=getattr(arguments, "caustic_photons", None),
+        gather_rays=getattr(arguments, "gather_rays", None),
         filter=arguments.filter, width=width, height=height, seed=arguments.seed,
         workers=arguments.workers or None, mode=getattr(arguments, "mode", None))
 
@@ -106,6 +114,10 @@ def command_render(arguments):
     result = render(scene, settings, progress=not arguments.no_progress)
     out = Path(arguments.out) if arguments.out else Path(f"{scene.name}.png")
     written = save_image(out, result.image)
+    if result.settings.mode == "components":
+        # Each of Jensen's terms as its own image: OUT-direct.png, OUT-caustics.png, ...
+        for name, image in result.components.items():
+            written += save_image(out.with_name(f"{out.stem}-{name}.png"), image)
     print(f"{scene.name}: {settings.width or scene.camera.width}x"
           f"{settings.height or scene.camera.height}, mode {result.settings.mode}, "
           f"{result.settings.photons:,} photons, k {result.settings.k}, "
@@ -157,7 +169,10 @@ def build_parser():
     add_render_options(render_parser)
     render_parser.add_argument("--mode", choices=MODES,
                                help="full: Jensen's render; photons: the global photon map "
-                                    "alone, direct photons included (default: full)")
+                                    "alone, direct photons included; components: the full "
+                                    "render and each of its terms as its own image, "
+                                    "OUT-emitted, -direct, -specular, -caustics, -indirect "
+                                    "(default: full)")
     render_parser.add_argument("--out", metavar="PATH",
                                help="the PNG to write (default: SCENE.png here)")
     render_parser.set_defaults(run=command_render)

@@ -154,3 +154,39 @@ def dielectric_interface(direction, shading_normal, geometric_normal, ior):
     refracted, _ = refract(direction, normal, eta)
     reflected = mirror_direction(direction, shading_normal, geometric_normal)
     return reflected, refracted, fresnel, eta
+
+
+# The eye ray's side: radiance weights of the two branches
+
+def specular_branches(direction, shading_normal, geometric_normal, specular, transmission,
+                      ior):
+    """The two rays an eye ray becomes at a smooth surface, with their radiance weights.
+
+    A mirror part rho_s and a dielectric part rho_t (Fresnel between reflection and
+    refraction) share the reflected direction:
+
+        reflected:  w_r = rho_s + rho_t F
+        refracted:  w_t = rho_t (1 - F) / eta^2      (eta = n_t / n_i of the eye ray)
+
+    The 1/eta^2 is radiance's (see the module docstring): the photon pass, which carries
+    flux, never applies it.
+
+    Parameters
+    ----------
+    direction : (n, 3) float64, unit directions of the eye rays
+    shading_normal, geometric_normal : (n, 3) float64, outward unit normals
+    specular, transmission : (n, 3) float64, rho_s and rho_t
+    ior : (n,) float64, the material's index
+
+    Returns
+    -------
+    reflected : (n, 3) float64, unit directions
+    reflected_weight : (n, 3) float64
+    refracted : (n, 3) float64, unit directions
+    refracted_weight : (n, 3) float64, zero under total internal reflection
+    """
+    reflected, refracted, fresnel, eta = dielectric_interface(direction, shading_normal,
+                                                              geometric_normal, ior)
+    reflected_weight = specular + transmission * fresnel[:, None]
+    refracted_weight = transmission * ((1.0 - fresnel) * radiance_scale(eta))[:, None]
+    return reflected, reflected_weight, refracted, refracted_weight
