@@ -47,6 +47,16 @@ def scene_axes(fig, position=111, title=None, elevation=12.0, azimuth=-68.0):
     return ax
 
 
+def dark_background(ax, grey=0.12):
+    """Dark panes for 3-D axes (or a dark face for 2-D ones), so light points show."""
+    if hasattr(ax, "zaxis"):
+        for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+            axis.set_pane_color((grey, grey, grey, 1.0))
+    else:
+        ax.set_facecolor((grey, grey, grey))
+    return ax
+
+
 def draw_scene(ax, scene, alpha=0.05, lights=True, shapes=None):
     """The scene's shapes: their outlines (feature edges) in their material's colour,
     and their faces faintly. Emitters are drawn in yellow, unless ``lights`` is False;

@@ -1,0 +1,226 @@
+# %% [markdown]
+# # Lesson 5 — Caustics: light focused by glass and mirrors
+#
+# > *"A separate caustic map holds only photons whose path was light → specular+ → diffuse
+# > (L S+ D), emitted towards the specular objects, and is looked up with a small radius,
+# > since caustics are sharp."*
+#
+# The sixth lecture step (`photonmap/caustics.py`), on the Cornell box with a mirror sphere
+# and a glass sphere (`cornell-spheres`). In this notebook you will learn
+#
+# 1. which photon paths make a **caustic** (L S+ D, in Heckbert's notation) and how few of
+#    the global map's photons are such photons;
+# 2. how the caustic pass **aims** its photons at the specular objects, and what the
+#    caustic map then holds: the bright focus of the glass sphere on the floor;
+# 3. why the caustic map is kept **apart** from the global map and looked up with a
+#    **smaller radius**;
+# 4. how the caustic, rendered from the caustic map, looks **beside a path tracer's**
+#    image of the same scene at about the same time.
+
+# %%
+# %matplotlib inline
+import time
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.colors import LogNorm
+
+from photonmap import RenderSettings, gather, load_scene, plots, render, scatter, store
+from photonmap import caustics         # the module under study (exercise 1: your own)
+from photonmap.reference import path_trace
+from photonmap.trace import RayTracer
+
+rng = np.random.default_rng(6)         # the one seed of this notebook
+scene = load_scene("cornell-spheres")
+tracer = RayTracer(scene, workers=2)
+lamp = scene.area_lights[0]
+glass = next(shape for shape in scene.shapes if shape.name == "glass sphere")
+print([shape.name for shape in scene.shapes])
+
+# %% [markdown]
+# ## 1. Which photons are caustics
+#
+# A photon's path is written with L for the light, S for a specular bounce (mirror or
+# glass) and D for a diffuse one. The photon pass (lesson 2) tags each stored photon:
+#
+# - **direct**, L D: straight from the light;
+# - **caustic**, L S+ D: through one or more mirrors or glass, and nothing else, to its
+#   first diffuse surface;
+# - **indirect**, L …D D: after at least one diffuse bounce.
+#
+# Caustics are light *focused* by curved mirrors and lenses. Let us count, in an ordinary
+# global photon map of this scene, how many photons are caustic.
+
+# %%
+records, stats = scatter.shoot_photons(scene, tracer, 100_000,
+                                       seed=int(rng.integers(1 << 32)), workers=2)
+for path, name in scatter.PATH_NAMES.items():
+    print(f"{name:>20}: {np.sum(records.path == path):7,} photons")
+global_caustic = store.PhotonMap.from_records(records, records.path == scatter.CAUSTIC)
+
+# %% [markdown]
+# A few percent. The spheres cover a small part of the sky the light sees, so few of the
+# light's photons ever reach them.
+#
+# ## 2. Aiming photons at the specular objects
+#
+# The caustic pass sends its photons only where caustics start. Jensen uses projection
+# maps; `caustics.build_caustic_map` aims at each specular shape's **bounding sphere**
+# (centre $c_j$, radius $R_j$): from a point $y$ on the light the sphere fills a cone of
+# half-angle $\theta_j$, $\sin\theta_j = R_j / |c_j - y|$, of solid angle
+# $\Omega_j = 2\pi(1 - \cos\theta_j)$. Directions are drawn uniformly in the cone, and a
+# photon's power is the light's flux in its direction over the density it was drawn with,
+#
+# $$\Phi_p = \frac{L_e \cos\theta_y \, A}{\sum_j n_j \, \mathbf{1}[\omega \in \mathrm{cone}_j] / \Omega_j},$$
+#
+# so the expected power is that of uniform emission: aiming wastes no photons and changes
+# nothing in the estimate. Only photons that go on to a diffuse surface after specular
+# bounces are stored (a diffuse bounce ends them).
+
+# %%
+targets = caustics.specular_targets(scene)
+for target in targets:
+    print(f"{target.name:>14}: centre {target.center.round(3)} m, radius {target.radius:.3f} m")
+caustic_map, caustic_stats = caustics.build_caustic_map(
+    scene, tracer, 200_000, seed=int(rng.integers(1 << 32)), workers=2)
+print(f"{caustic_stats.aimed:,} photons aimed, {caustic_stats.hit:,} hit a specular "
+      f"surface first, {caustic_stats.stored:,} stored (L S+ D)")
+
+counts = caustics.split_count([caustics.aiming_weights(lamp, targets)], 60)[0]
+aimed = caustics.aim_photons(lamp, targets, counts, targets.index(
+    next(t for t in targets if t.name == "glass sphere")), 60, rng=rng)
+
+fig = plt.figure(figsize=(13, 5.5))
+ax = plots.scene_axes(fig, 121, "photons aimed at the glass sphere's bounding sphere")
+plots.draw_scene(ax, scene)
+plots.draw_arrows(ax, aimed.position, aimed.direction, length=1.9, colour="tab:orange")
+ax = plots.scene_axes(fig, 122, f"the caustic map: {len(caustic_map):,} L S+ D photons")
+plots.dark_background(ax)
+plots.draw_scene(ax, scene, lights=False)
+shown = rng.choice(len(caustic_map), size=min(30_000, len(caustic_map)), replace=False)
+plots.scatter_points(ax, caustic_map.position[shown],
+                     plots.power_colours(caustic_map.power[shown] / lamp.power), size=0.5)
+plt.tight_layout()
+plt.show()
+
+# %% [markdown]
+# ## 3. The caustic on the floor, and why it has a map of its own
+#
+# Binned on the floor, the caustic photons show the glass sphere's focus: a small patch
+# ten times brighter than the direct light around it, next to where the sphere touches
+# the floor. (The mirror sphere throws a faint, wide reflection of the light everywhere,
+# and a dark disc where it hides the light.) The global map's caustic photons, binned the
+# same way, are some thirty times fewer: the focus shows, the rest is a few stray photons.
+
+# %%
+def floor_irradiance(photon_map, bin_size=0.02):
+    """Irradiance [W/m^2, red] of the floor photons, binned in squares of ``bin_size``."""
+    on_floor = photon_map.position[:, 1] < -0.999
+    bins = int(round(2.0 / bin_size))
+    flux, _, _ = np.histogram2d(photon_map.position[on_floor, 0],
+                                photon_map.position[on_floor, 2], bins=bins,
+                                range=[[-1, 1], [-1, 1]],
+                                weights=photon_map.power[on_floor, 0])
+    return flux.T / bin_size**2                       # rows: z, columns: x
+
+
+fig, axes = plt.subplots(1, 2, figsize=(12, 5))
+for ax, (title, photon_map) in zip(axes, [
+        (f"caustic map ({len(caustic_map):,} photons)", caustic_map),
+        (f"global map, its caustic photons ({len(global_caustic):,})", global_caustic)]):
+    image = ax.imshow(floor_irradiance(photon_map) + 1e-3, origin="lower",
+                      extent=(-1, 1, -1, 1), cmap="inferno", norm=LogNorm(1e-2, 20))
+    ax.set(xlabel="x [m]", ylabel="z [m] (towards the camera)",
+           title=f"{title}\nfloor irradiance in 2 cm bins")
+fig.colorbar(image, ax=axes, label="irradiance E, red [W/m²]")
+plt.show()
+
+# %% [markdown]
+# Now the radiance estimate of lesson 4 along a line through the focus. The renderer looks
+# the global map up with $k = 100$ photons, which is right for the slowly varying indirect
+# light; from the global map's caustic photons that sphere is centimetres wide at the
+# focus and tens of centimetres beside it, so the focus's edges are smeared far out. With
+# a small $k$ the sphere shrinks, but a handful of photons gives a noisy estimate. The
+# caustic map holds thirty times more photons right there, so $k = 40$ photons fit in a
+# sphere of a few millimetres: sharp, and the noise of 40 photons (Jensen also uses the
+# cone filter for caustics). Density is what allows a small radius, and one map cannot
+# serve both lookups: hence two maps.
+
+# %%
+x = np.linspace(0.15, 0.85, 300)
+line = np.stack([x, np.full_like(x, -1.0), np.full_like(x, 0.34)], axis=1)  # on the floor
+up = np.tile([0.0, 1.0, 0.0], (len(x), 1))
+estimates = [
+    ("global map's caustic photons, k = 100", global_caustic, 100, "box", "tab:blue"),
+    ("global map's caustic photons, k = 5", global_caustic, 5, "box", "tab:cyan"),
+    ("caustic map, k = 40 (the renderer's)", caustic_map, 40, "cone", "tab:red"),
+]
+fig, ax = plt.subplots(figsize=(11, 4.5))
+binned = floor_irradiance(caustic_map, bin_size=0.01)
+ax.step(np.linspace(-1, 1, 201)[:-1] + 0.005, binned[int((0.34 + 1) / 0.01)], "0.6",
+        where="mid", label="caustic map binned (1 cm)")
+for label, photon_map, k, kind, colour in estimates:
+    E, radius = gather.irradiance_estimate(photon_map, line, up, k=k, max_radius=0.3,
+                                           filter=kind)
+    at_peak = radius[np.argmax(E[:, 0])]
+    ax.plot(x, E[:, 0], color=colour, lw=1.2,
+            label=f"{label}: r = {at_peak * 100:.1f} cm at the peak, "
+                  f"{radius.max() * 100:.0f} cm at most")
+ax.set(xlim=(x[0], x[-1]), xlabel="x [m] along the floor at z = 0.34 m",
+       ylabel="caustic irradiance E, red [W/m²]",
+       title="the glass sphere's focus: a dense map and a small radius keep it sharp")
+ax.legend(fontsize="small")
+plt.show()
+
+# %% [markdown]
+# ## 4. The caustic image beside the path tracer's
+#
+# The renderer adds the caustic map's estimate at every diffuse point the camera sees
+# (lesson 6 shows each term). Here is its caustic term alone, the whole photon-mapped
+# image, and the reference path tracer's image (`photonmap.reference`, unbiased), each at a
+# small setting. The path tracer finds a caustic only when a diffuse bounce happens to
+# send a path through the glass to the small light: in the same few seconds its caustic is
+# a scatter of bright speckles, where the caustic map's is already smooth.
+
+# %%
+settings = RenderSettings.for_scene(scene, mode="components", photons=50_000,
+                                    caustic_photons=100_000, spp=4, gather_rays=0,
+                                    width=128, height=128, workers=2,
+                                    seed=int(rng.integers(1 << 16)))
+start = time.perf_counter()
+result = render(scene, settings)
+photon_seconds = time.perf_counter() - start
+reference = path_trace(scene, 16, width=128, height=128, workers=2,
+                       seed=int(rng.integers(1 << 16)))
+
+fig, axes = plt.subplots(2, 3, figsize=(13, 9))
+crop = np.s_[80:122, 60:124]                       # rows, columns around the glass sphere
+panels = [(f"caustic term alone (x4)", 4 * result.components["caustics"]),
+          (f"photon mapping: {photon_seconds:.0f} s", result.image),
+          (f"path tracer, {reference.spp} spp: {reference.seconds:.0f} s", reference.image)]
+for column, (title, image) in enumerate(panels):
+    plots.show_image(axes[0, column], image, title)
+    plots.show_image(axes[1, column], image[crop], "below the glass sphere")
+plt.tight_layout()
+plt.show()
+
+# %% [markdown]
+# ## Exercises
+#
+# 1. **Write the step.** `python -m photonmap assignment caustics --out my_caustics.py`
+#    writes `photonmap/caustics.py` without its function bodies. Fill them in until
+#
+#        pytest tests/test_caustics.py --impl caustics=my_caustics.py
+#
+#    passes, then set `caustics = photonmap.assignment.load_module_file("my_caustics.py")`
+#    in the first code cell and run this notebook again.
+# 2. Aim the caustic photons uniformly over the light's hemisphere instead (emit them as
+#    lesson 1 does, and keep the L S+ D ones). How many photons does it take to store as
+#    many caustic photons as the aimed pass stores, and is the caustic the same?
+# 3. Give the glass an index of 1.33 (water). Where does the focus move, and why?
+#    (`tests/test_caustics.py` checks a glass ball's focus against the lens formula.)
+# 4. Render with the caustic photons left in the global map and no caustic map. What does
+#    the focus look like, and why would counting them in both maps be wrong?
+#
+# **See also:** `photonmap/caustics.py`, `photonmap/optics.py`, `scenes/cornell-spheres.toml`,
+# `scenes/caustic-ring.toml`; next lesson: `06_render.ipynb`.
