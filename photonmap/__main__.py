@@ -4,6 +4,13 @@ Sub-commands:
 
 - ``render SCENE``: render a scene to a PNG, with the linear image beside it (.npy, .hdr),
   a progress bar, and a table of the plan and the seconds each pass took;
+- ``render SCENE --progressive --passes N --seconds S``: stochastic progressive photon
+  mapping (``photonmap/progressive.py``) instead of Jensen's two passes;
+- ``reference SCENE --spp N``: the unbiased reference path tracer
+  (``photonmap/reference.py``), the ground truth where a scene has no closed form;
+- ``converge SCENE``: every method at growing effort against the exact answer or a
+  reference, as a CSV table and a log-log plot of error against seconds
+  (``photonmap/converge.py``);
 - ``scenes``: list the scenes that ``render`` finds by name;
 - ``assignment STEP --out my_STEP.py``: write a lecture step's module with its function
   bodies taken out, for a student to fill in (see ``photonmap/assignment.py``).
@@ -13,6 +20,7 @@ line naming the file, the entry and the reason, and exit status 2.
 """
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -88,6 +96,11 @@ def settings_from(arguments, scene):
     width, height = arguments.size or (None, None)
     if arguments.spp == 0:
         raise SceneError("--spp", "spp", "must be at least 1 sample per pixel")
+    if arguments.k == 0:
+        raise SceneError("--k", "k", "must be at least 1 photon per estimate")
+    if arguments.max_radius is not None and not 0.0 < arguments.max_radius < float("inf"):
+        raise SceneError("--max-radius", "max_radius",
+                         f"must be a positive length, not {arguments.max_radius}")
     return RenderSettings.for_scene(
         scene, photons=arguments.photons, k=arguments.k, spp=arguments.spp,
         gather_spp=arguments.gather_spp, max_radius=arguments.max_radius,
@@ -108,6 +121,8 @@ def report(result, written, seconds):
 
 
 def command_render(arguments):
+    if arguments.progressive:
+        return command_progressive(arguments)
     scene = load_scene(arguments.scene)
     settings = settings_from(arguments, scene)
     start = time.perf_counter()
@@ -145,6 +160,88 @@ def command_assignment(arguments):
     return 0
 
 
+def command_progressive(arguments):
+    """render --progressive: stochastic progressive photon mapping."""
+    from .progressive import DEFAULT_ALPHA, ProgressiveSettings, render_progressive
+
+    scene = load_scene(arguments.scene)
+    width, height = arguments.size or (None, None)
+    if arguments.passes == 0:
+        raise SceneError("--passes", "passes", "must be at least 1")
+    if arguments.pass_photons == 0:
+        raise SceneError("--pass-photons", "pass_photons", "must be at least 1 photon")
+    alpha = DEFAULT_ALPHA if arguments.alpha is None else arguments.alpha
+    if not 0.0 < alpha <= 1.0:
+        raise SceneError("--alpha", "alpha", f"must lie in (0, 1], not {alpha}")
+    if arguments.seconds is not None and arguments.seconds <= 0:
+        raise SceneError("--seconds", "seconds", "the time budget must be positive")
+    settings = ProgressiveSettings(
+        passes=arguments.passes, seconds=arguments.seconds,
+        photons=arguments.pass_photons, alpha=alpha,
+        seed=1 if arguments.seed is None else arguments.seed, width=width, height=height,
+        workers=arguments.workers or os.cpu_count() or 1)
+    start = time.perf_counter()
+    result = render_progressive(scene, settings, progress=not arguments.no_progress)
+    out = Path(arguments.out) if arguments.out else Path(f"{scene.name}.png")
+    written = save_image(out, result.image)
+    print(f"{scene.name}: {result.settings.width}x{result.settings.height}, progressive "
+          f"photon mapping, {result.passes} passes, {result.photons:,} photons, seed "
+          f"{settings.seed}")
+    print(report(result, written, time.perf_counter() - start))
+    return 0
+
+
+def command_reference(arguments):
+    """reference SCENE --spp N: the path tracer's image, the ground truth."""
+    from .reference import path_trace
+    from .render import progress_bar
+
+    scene = load_scene(arguments.scene)
+    if arguments.spp < 1:
+        raise SceneError("--spp", "spp", "must be at least 1 sample per pixel")
+    width, height = arguments.size or (scene.camera.width, scene.camera.height)
+    seed = 1 if arguments.seed is None else arguments.seed
+    with progress_bar(not arguments.no_progress, arguments.spp, "samples") as bar:
+        result = path_trace(scene, arguments.spp, seed=seed, width=width, height=height,
+                            workers=arguments.workers or os.cpu_count() or 1, progress=bar)
+    out = Path(arguments.out) if arguments.out else Path(f"{scene.name}-reference.png")
+    written = save_image(out, result.image)
+    image = result.image.astype(float)
+    noise = float((result.variance / (image**2 + 0.01)).mean())
+    print(f"{scene.name}: {width}x{height}, path tracer, {result.spp} spp, seed {seed}: "
+          f"{result.seconds:.1f} s")
+    print(f"  its own noise: relative MSE about {noise:.2g} (from each pixel's sample "
+          f"variance / spp)" + (f"; {result.cut} paths cut at the depth cap"
+                                if result.cut else ""))
+    print("\n".join(f"wrote {path}" for path in written))
+    return 0
+
+
+def command_converge(arguments):
+    """converge SCENE: error against run time for every method."""
+    from .converge import METHODS, ConvergeSettings, converge
+
+    scene = load_scene(arguments.scene)
+    width, height = arguments.size or (None, None)
+    methods = tuple(m.strip() for m in arguments.methods.split(",")) if arguments.methods \
+        else METHODS
+    if arguments.seconds is not None and arguments.seconds <= 0:
+        raise SceneError("--seconds", "seconds", "the time budget must be positive")
+    defaults = ConvergeSettings()
+    settings = ConvergeSettings(
+        methods=methods, seconds=arguments.seconds or defaults.seconds,
+        seeds=defaults.seeds if arguments.seeds is None else arguments.seeds,
+        width=width, height=height, workers=arguments.workers or os.cpu_count() or 1,
+        ppm_photons=arguments.pass_photons or defaults.ppm_photons,
+        reference_spp=arguments.reference_spp or defaults.reference_spp)
+    out = Path(arguments.out) if arguments.out else Path("converge")
+    start = time.perf_counter()
+    _, written = converge(scene, settings, reference_file=arguments.reference, out=out)
+    print(f"\ntotal {time.perf_counter() - start:.0f} s")
+    print("\n".join(f"wrote {path}" for path in written))
+    return 0
+
+
 def command_scenes(arguments):
     scenes = list_scenes()
     width = max(len(name) for name, _ in scenes)
@@ -153,8 +250,15 @@ def command_scenes(arguments):
     return 0
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """argparse, but a bad option is one line on stderr (no usage block), exit status 2."""
+
+    def error(self, message):
+        self.exit(2, f"photonmap: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser():
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="python -m photonmap",
         description="Jensen's photon mapping in NumPy: render the scenes of the course.")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -175,7 +279,83 @@ def build_parser():
                                     "(default: full)")
     render_parser.add_argument("--out", metavar="PATH",
                                help="the PNG to write (default: SCENE.png here)")
+    progressive = render_parser.add_argument_group(
+        "progressive photon mapping",
+        "--progressive renders with stochastic progressive photon mapping (Hachisuka and "
+        "Jensen 2009): a photon pass after another, each pixel's radius shrinking. It "
+        "uses --size, --seed, --workers and the options below, not the others.")
+    progressive.add_argument("--progressive", action="store_true",
+                             help="progressive photon mapping instead of Jensen's render")
+    progressive.add_argument("--passes", type=positive_int, default=64, metavar="N",
+                             help="photon passes at most (default: 64)")
+    progressive.add_argument("--seconds", type=float, metavar="S",
+                             help="a time budget: no pass starts that would end after S "
+                                  "seconds (default: none)")
+    progressive.add_argument("--pass-photons", type=positive_int, default=100_000,
+                             metavar="N", help="photons per pass (default: 100000)")
+    progressive.add_argument("--alpha", type=float, metavar="A",
+                             help="the fraction of new photons kept as the radius shrinks, "
+                                  "in (0, 1]; 1 keeps the radius fixed (default: 2/3)")
     render_parser.set_defaults(run=command_render)
+
+    reference_parser = commands.add_parser(
+        "reference", help="render a scene with the unbiased reference path tracer",
+        description="Render SCENE with the reference path tracer (next-event estimation, "
+                    "mirrors and glass followed, Russian roulette): the ground truth for "
+                    "scenes without a closed form. Writes OUT (PNG) with .npy and .hdr "
+                    "beside it and prints its own noise.")
+    reference_parser.add_argument("scene", help="a scene name or the path of a .toml file")
+    reference_parser.add_argument("--spp", type=positive_int, required=True, metavar="N",
+                                  help="paths per pixel")
+    reference_parser.add_argument("--out", metavar="PATH",
+                                  help="the PNG to write (default: SCENE-reference.png)")
+    reference_parser.add_argument("--size", type=image_size, metavar="WxH",
+                                  help="image size (default: the scene camera's)")
+    reference_parser.add_argument("--seed", type=positive_int, metavar="S",
+                                  help="the seed (default: 1)")
+    reference_parser.add_argument("--workers", type=positive_int, metavar="W",
+                                  help="threads (default: all cores); the image does not "
+                                       "depend on it")
+    reference_parser.add_argument("--no-progress", action="store_true",
+                                  help="no progress bar")
+    reference_parser.set_defaults(run=command_reference)
+
+    converge_parser = commands.add_parser(
+        "converge", help="error against run time for every method, as a table and a plot",
+        description="Run each method at doubling effort (the global map looked at "
+                    "directly, Jensen's render, fixed-radius and progressive photon "
+                    "mapping, the path tracer) against the scene's closed form or a "
+                    "reference image, print the table as it goes, and write "
+                    "OUT/SCENE-converge.csv and OUT/SCENE-converge.png (relative MSE "
+                    "against seconds, log-log).")
+    converge_parser.add_argument("scene", help="a scene name or the path of a .toml file")
+    converge_parser.add_argument("--reference", metavar="FILE",
+                                 help="a .npy reference image (default: the closed form, "
+                                      "tests/data/cornell-256.npy for cornell, else one "
+                                      "path-traced now and saved in OUT)")
+    converge_parser.add_argument("--out", metavar="DIR",
+                                 help="the directory to write to (default: ./converge)")
+    converge_parser.add_argument("--seconds", type=float, metavar="S",
+                                 help="each method's time per seed: its effort doubles "
+                                      "while the next step fits (default: 45)")
+    converge_parser.add_argument("--seeds", type=positive_int, metavar="N",
+                                 help="independent runs per setting; 2 or more give bias "
+                                      "and variance (default: 2)")
+    converge_parser.add_argument("--methods", metavar="LIST",
+                                 help="comma-separated, from photons, jensen, fixed-radius, "
+                                      "ppm, path (default: all)")
+    converge_parser.add_argument("--size", type=image_size, metavar="WxH",
+                                 help="image size (default: the scene camera's; a "
+                                      "reference file is block-averaged to it)")
+    converge_parser.add_argument("--pass-photons", type=positive_int, metavar="N",
+                                 help="photons per pass of the progressive methods "
+                                      "(default: 100000)")
+    converge_parser.add_argument("--reference-spp", type=positive_int, metavar="N",
+                                 help="samples per pixel of a reference made now "
+                                      "(default: 1024)")
+    converge_parser.add_argument("--workers", type=positive_int, metavar="W",
+                                 help="threads (default: all cores)")
+    converge_parser.set_defaults(run=command_converge)
 
     scenes_parser = commands.add_parser("scenes", help="list the scenes found by name")
     scenes_parser.set_defaults(run=command_scenes)

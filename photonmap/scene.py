@@ -37,6 +37,21 @@ loads. Each is placed by ``translate``, ``rotate`` and ``scale`` (applied as T·
 4x4 ``matrix``. A shape whose material has an emission is an area light: one-sided, it
 emits on the side its normal points to.
 
+Wavefront OBJ with MTL: a ``mesh`` whose ``file`` is an ``.obj`` and that names no
+``material`` takes its materials from the file's MTL (one shape per material, named
+``shape/material``), read from the keys trimesh keeps in ``material.kwargs``:
+
+- ``Kd`` diffuse reflectance; ``Ke`` emission (the part is an area light);
+- ``Ks`` with ``illum 3`` or ``5``: a mirror of reflectance Ks (other illum: Ks is a
+  highlight, which photon mapping leaves out);
+- glass where ``illum`` is 4, 6 or 7, or ``d < 1``, or ``Tr > 0``: a dielectric of index
+  ``Ni`` (default 1.5) whose transmission is ``Tf`` (default 1) times the transparency
+  (``1 - d``, else ``Tr``, else 1), the diffuse part Kd times what is left;
+- vertex normals (``vn``) give smooth shading; an OBJ without them is flat-shaded.
+
+``render model.obj`` renders a bare OBJ: a camera frames its bounding sphere from the
+front (+z, a little above), and if nothing in it emits, a point light sits at the camera.
+
 An optional ``[render]`` table gives the scene's default settings (photons, k, spp, ...),
 which the command line's options override.
 
@@ -62,6 +77,7 @@ SHAPE_KEYS = {"name", "type", "material", "translate", "rotate", "scale", "matri
 LIGHT_KEYS = {"name", "type", "position", "intensity"}
 CAMERA_KEYS = {"position", "look_at", "up", "fov", "width", "height"}
 RENDER_KEYS = {"photons", "k", "spp", "gather_spp", "max_radius", "max_bounces", "caustic_photons",
+               "caustic_radius",
                "caustic_k", "gather_rays", "max_depth", "seed", "filter"}
 TOP_KEYS = {"camera", "materials", "shapes", "lights", "render", "description"}
 
@@ -250,9 +266,13 @@ class Scene:
             for a in self.area_lights)
         point_lights = tuple(PointLight(p.name, p.position * factor, p.intensity * factor**2)
                              for p in self.point_lights)
+        render = dict(self.render)
+        for length in ("max_radius", "caustic_radius"):      # settings in scene units
+            if length in render:
+                render[length] = render[length] * factor
         return Scene(self.name, self.path, camera, self.materials, self.shapes,
                      self.triangles * factor, self.vertex_normals, self.triangle_material,
-                     area_lights, point_lights, dict(self.render))
+                     area_lights, point_lights, render)
 
 
 # Finding and reading scene files
@@ -295,6 +315,8 @@ def load_scene(name_or_path):
         naming the file, the entry and the reason, for anything that cannot be rendered.
     """
     path = scene_path(name_or_path)
+    if path.suffix.lower() == ".obj":
+        return obj_scene(path)
     try:
         with open(path, "rb") as file:
             data = tomllib.load(file)
@@ -310,30 +332,46 @@ def scene_from_dict(data, path="<dict>"):
     if "camera" not in data:
         raise SceneError(path, "camera", "missing: a scene needs a [camera] table")
     camera = read_camera(path, data["camera"])
-    materials, material_index = read_materials(path, data.get("materials", {}))
+    shape_list = data.get("shapes", [])
+    brings_materials = isinstance(shape_list, list) and any(map(is_obj_with_mtl, shape_list))
+    materials, material_index = read_materials(path, data.get("materials", {}),
+                                               allow_empty=brings_materials)
 
     triangles, normals, material_of = [], [], []
     shapes, area_lights = [], []
     start = 0
-    shape_list = data.get("shapes", [])
     if not isinstance(shape_list, list):
         raise SceneError(path, "shapes", "must be an array of tables ([[shapes]])")
     for number, entry in enumerate(shape_list):
         entry_name = f"shapes[{number}]"
         if isinstance(entry, dict) and "name" in entry:
             entry_name += f" ({entry['name']})"
-        shape_triangles, shape_normals, material = read_shape(path, entry_name, entry,
-                                                              material_index)
-        count = len(shape_triangles)
-        shape_name = str(entry.get("name", f"shape{number}"))
-        shapes.append(Shape(shape_name, entry["type"], material, start, start + count))
-        triangles.append(shape_triangles)
-        normals.append(shape_normals)
-        material_of.append(np.full(count, material, dtype=np.int64))
-        start += count
-        if materials[material].is_emissive:
-            area_lights.append(make_area_light(path, entry_name, shape_name, shape_triangles,
-                                               materials[material].emission))
+        if is_obj_with_mtl(entry):
+            # One shape per MTL material; the materials join the scene's table
+            parts = []
+            for mtl_name, material, part_triangles, part_normals in read_obj_shape(
+                    path, entry_name, entry):
+                part_name = f"{entry.get('name', f'shape{number}')}/{mtl_name}"
+                material_index[part_name] = len(materials)
+                materials.append(material)
+                parts.append((part_name, part_triangles, part_normals,
+                              material_index[part_name]))
+        else:
+            shape_triangles, shape_normals, material = read_shape(path, entry_name, entry,
+                                                                  material_index)
+            parts = [(str(entry.get("name", f"shape{number}")), shape_triangles,
+                      shape_normals, material)]
+        for shape_name, shape_triangles, shape_normals, material in parts:
+            count = len(shape_triangles)
+            shapes.append(Shape(shape_name, entry["type"], material, start, start + count))
+            triangles.append(shape_triangles)
+            normals.append(shape_normals)
+            material_of.append(np.full(count, material, dtype=np.int64))
+            start += count
+            if materials[material].is_emissive:
+                area_lights.append(make_area_light(path, entry_name, shape_name,
+                                                   shape_triangles,
+                                                   materials[material].emission))
 
     point_lights = [read_point_light(path, f"lights[{number}]", entry)
                     for number, entry in enumerate(data.get("lights", []))]
@@ -344,6 +382,7 @@ def scene_from_dict(data, path="<dict>"):
                                          "no point light)")
     render = data.get("render", {})
     check_keys(path, "render", render, RENDER_KEYS)
+    check_render_settings(path, render)
     return Scene(
         name=path.stem, path=path, camera=camera, materials=tuple(materials),
         shapes=tuple(shapes), triangles=np.concatenate(triangles),
@@ -352,6 +391,32 @@ def scene_from_dict(data, path="<dict>"):
 
 
 # Checking entries
+
+# The [render] settings that have a range: (least value, whole number?); a scene file
+# with k = 0 or photons = "many" is refused at load, not deep inside a pass
+RENDER_RANGES = {"photons": (0, True), "caustic_photons": (0, True), "k": (1, True),
+                 "caustic_k": (1, True), "spp": (1, True), "gather_spp": (1, True),
+                 "max_bounces": (1, True), "max_depth": (1, True), "gather_rays": (0, True),
+                 "seed": (0, True), "max_radius": (0, False), "caustic_radius": (0, False)}
+RENDER_FILTERS = ("box", "cone", "gaussian")      # gather.FILTERS
+
+
+def check_render_settings(path, render):
+    """Each [render] setting of a known kind is a number in its range (or a filter name)."""
+    for key, value in render.items():
+        entry = f"render.{key}"
+        if key == "filter":
+            if value not in RENDER_FILTERS:
+                raise SceneError(path, entry, f"must be one of {', '.join(RENDER_FILTERS)}, "
+                                              f"not {value!r}")
+        elif key in RENDER_RANGES:
+            least, integer = RENDER_RANGES[key]
+            read_number(path, entry, value, integer=integer)
+            if not integer and value <= least:
+                raise SceneError(path, entry, f"must be positive, not {value!r}")
+            if integer and value < least:
+                raise SceneError(path, entry, f"must be at least {least}, not {value!r}")
+
 
 def check_keys(path, entry, table, allowed):
     if not isinstance(table, dict):
@@ -404,8 +469,8 @@ def read_camera(path, table):
     return Camera(position, look_at, up, float(fov), width, height)
 
 
-def read_materials(path, table):
-    if not isinstance(table, dict) or not table:
+def read_materials(path, table, allow_empty=False):
+    if not isinstance(table, dict) or not (table or allow_empty):
         raise SceneError(path, "materials", "the scene needs at least one material")
     materials, index = [], {}
     for name, entry in table.items():
@@ -460,8 +525,9 @@ def read_transform(path, entry, table):
         if not isinstance(rotate, dict) or set(rotate) != {"axis", "degrees"}:
             raise SceneError(path, f"{entry}.rotate",
                              'must be { axis = "x" | "y" | "z" | [x, y, z], degrees = number }')
-        axis = {"x": [1, 0, 0], "y": [0, 1, 0], "z": [0, 0, 1]}.get(rotate["axis"],
-                                                                     rotate["axis"])
+        axis = rotate["axis"]
+        if isinstance(axis, str):            # a list (unhashable) is taken as it is
+            axis = {"x": [1, 0, 0], "y": [0, 1, 0], "z": [0, 0, 1]}.get(axis, axis)
         axis = read_vector(path, f"{entry}.rotate.axis", axis)
         if np.linalg.norm(axis) == 0:
             raise SceneError(path, f"{entry}.rotate.axis", "must not be zero")
@@ -528,6 +594,15 @@ def mesh_geometry(path, entry, file):
     except Exception as error:  # trimesh raises many kinds; report them in one line
         raise SceneError(path, f"{entry}.file", f"trimesh cannot load {mesh_file}: "
                                                 f"{error}") from None
+    return mesh_triangles(path, entry, mesh_file, mesh)
+
+
+def mesh_triangles(path, entry, mesh_file, mesh):
+    """Triangles (t, 3, 3) and vertex normals (t, 3, 3) of a trimesh mesh, checked.
+
+    An OBJ file without ``vn`` lines is flat-shaded (its faces' own normals), as OBJ
+    means; other meshes take trimesh's vertex normals.
+    """
     vertices = np.asarray(mesh.vertices, dtype=np.float64)
     faces = np.asarray(mesh.faces)
     if len(faces) == 0:
@@ -535,8 +610,126 @@ def mesh_geometry(path, entry, file):
     if not np.all(np.isfinite(vertices)):
         raise SceneError(path, f"{entry}.file", f"{mesh_file} has a NaN or Inf vertex")
     triangles = vertices[faces]
-    normals = np.asarray(mesh.vertex_normals, dtype=np.float64)[faces]
+    # Zero-area triangles (collinear or repeated corners) cannot be hit and have no
+    # normal: they are dropped; a mesh of nothing else is refused
+    edge = np.max(np.linalg.norm(triangles - np.roll(triangles, 1, axis=1), axis=2), axis=1)
+    keep = triangle_areas(triangles) > 1e-12 * edge * edge
+    if not np.any(keep):
+        raise SceneError(path, f"{entry}.file", f"{mesh_file}: every triangle has zero area")
+    faces, triangles = faces[keep], triangles[keep]
+    if mesh_file.suffix.lower() == ".obj" and not obj_has_normals(mesh_file):
+        normals = np.repeat(face_normals(triangles)[:, None, :], 3, axis=1)
+    else:
+        normals = np.asarray(mesh.vertex_normals, dtype=np.float64)[faces]
     return triangles, normals
+
+
+# Wavefront OBJ with its MTL materials
+
+def is_obj_with_mtl(entry):
+    """A mesh shape whose .obj file brings its own materials (it names none)."""
+    return (isinstance(entry, dict) and entry.get("type") == "mesh" and "material" not in entry
+            and str(entry.get("file", "")).lower().endswith(".obj"))
+
+
+def obj_has_normals(obj_file):
+    """Whether an OBJ file gives vertex normals (``vn`` lines)."""
+    with open(obj_file, "rb") as file:
+        return any(line.startswith(b"vn ") for line in file)
+
+
+def mtl_values(kwargs, key, default):
+    """An MTL key as a list of floats (trimesh keeps numbers or strings), or ``default``."""
+    value = kwargs.get(key)
+    if value is None:
+        return list(default)
+    values = [float(x) for x in np.ravel(np.asarray(value, dtype=object))]
+    return values * 3 if len(values) == 1 and len(default) == 3 else values[:len(default)]
+
+
+def mtl_material(path, entry, name, kwargs):
+    """A :class:`Material` from one MTL material's keys (see the module docstring)."""
+    try:
+        kd = mtl_values(kwargs, "kd", [0.8, 0.8, 0.8])
+        ks = mtl_values(kwargs, "ks", [0.0, 0.0, 0.0])
+        ke = mtl_values(kwargs, "ke", [0.0, 0.0, 0.0])
+        tf = mtl_values(kwargs, "tf", [1.0, 1.0, 1.0])
+        ni = mtl_values(kwargs, "ni", [1.5])[0]
+        d = mtl_values(kwargs, "d", [1.0])[0]
+        tr = mtl_values(kwargs, "tr", [0.0])[0]
+        illum = int(mtl_values(kwargs, "illum", [2.0])[0])
+    except (TypeError, ValueError) as error:
+        raise SceneError(path, entry, f"material {name}: a key is not a number "
+                                      f"({error})") from None
+    glass = illum in (4, 6, 7) or d < 1.0 or tr > 0.0
+    table = {"diffuse": kd, "emission": ke, "ior": ni}
+    if glass:
+        transparency = 1.0 - d if d < 1.0 else (tr if tr > 0.0 else 1.0)
+        table["transmission"] = [transparency * t for t in tf]
+        table["diffuse"] = [(1.0 - transparency) * k for k in kd]
+    elif illum in (3, 5):
+        table["specular"] = ks
+    return read_material(path, f"{entry} (MTL material {name})", name, table)
+
+
+def read_obj_shape(path, entry, table):
+    """An OBJ with its MTL: [(material name, Material, triangles, normals)], placed."""
+    import trimesh
+
+    check_keys(path, entry, table, SHAPE_KEYS)
+    obj_file = (Path(path).parent / table["file"]).resolve()
+    if not obj_file.exists():
+        raise SceneError(path, f"{entry}.file", f"mesh file not found: {obj_file}")
+    try:
+        loaded = trimesh.load(obj_file, group_material=True, process=False, force="scene")
+    except Exception as error:  # trimesh raises many kinds; report them in one line
+        raise SceneError(path, f"{entry}.file", f"trimesh cannot load {obj_file}: "
+                                                f"{error}") from None
+    matrix = read_transform(path, entry, table)
+    parts = []
+    for geometry_name, mesh in loaded.geometry.items():
+        visual_material = getattr(getattr(mesh, "visual", None), "material", None)
+        name = str(getattr(visual_material, "name", None) or geometry_name)
+        kwargs = getattr(visual_material, "kwargs", None) or {}
+        material = mtl_material(path, f"{entry}.file", name, kwargs)
+        triangles, normals = mesh_triangles(path, entry, obj_file, mesh)
+        parts.append((name, material) + place(triangles, normals, matrix))
+    if not parts:
+        raise SceneError(path, f"{entry}.file", f"{obj_file} holds no triangle")
+    return parts
+
+
+def obj_scene(path):
+    """A bare ``.obj`` as a scene: its MTL materials, a framing camera, a light if needed.
+
+    The camera looks at the centre of the bounding sphere (radius r) from the front
+    (+z, 15 degrees up) at the distance where r fills the 40 degree field of view. If
+    no material emits, a point light at the camera gives irradiance pi at the centre
+    (I = pi d^2), so a white surface facing it has radiance about rho_d.
+    """
+    from dataclasses import replace
+
+    path = Path(path)
+    placeholder = {"position": [0.0, 0.0, 1.0], "look_at": [0.0, 0.0, 0.0], "fov": 40.0,
+                   "width": 256, "height": 256}
+    data = {"camera": placeholder,
+            "shapes": [{"name": path.stem, "type": "mesh", "file": str(path.resolve())}],
+            "lights": [{"name": "headlight", "position": [0.0, 0.0, 1.0],
+                        "intensity": 1.0}]}
+    scene = scene_from_dict(data, path=path)
+    vertices = scene.triangles.reshape(-1, 3)
+    center = 0.5 * (vertices.min(axis=0) + vertices.max(axis=0))
+    radius = max(float(np.max(np.linalg.norm(vertices - center, axis=1))), 1e-9)
+    fov = 40.0
+    distance = 1.1 * radius / np.sin(np.radians(fov) / 2.0)
+    view = np.array([0.0, np.sin(np.radians(15.0)), np.cos(np.radians(15.0))])
+    position = center + distance * view
+    camera = Camera(position, center, np.array([0.0, 1.0, 0.0]), fov, 256, 256)
+    lights = ()
+    if not scene.area_lights:
+        intensity = np.full(3, np.pi * distance**2)
+        lights = (PointLight("headlight (no emitter in the file)", position, intensity),)
+    return replace(scene, camera=camera, point_lights=lights)
 
 
 def read_shape(path, entry, table, material_index):

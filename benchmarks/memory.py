@@ -1,0 +1,149 @@
+"""How much memory a photon costs in the global map, and the peak of a whole photon pass.
+
+    python benchmarks/memory.py                       # 10 million photons of the Cornell box
+    python benchmarks/memory.py --photons 1000000 --queries 262144
+
+1. Shoots photons in the Cornell box until the records hold ``--photons`` stored
+   photons (the photon pass keeps them in float64, about 98 bytes each), and keeps that
+   many.
+2. Packs them into a ``store.PhotonMap`` and reports its bytes per photon, as the map
+   counts them (arrays, kd-tree points, index and nodes) and as the process's resident
+   memory grew while it was built (which also sees cKDTree's node buffer and the
+   allocator's slack). The aim is at most 64 bytes a photon, the tree included.
+3. Times ``--queries`` radiance-estimate look-ups at k = ``--k`` on points of the map's
+   own surfaces (the renderer's work per sample pass).
+4. Prints the peak resident memory of the whole run.
+
+Figures depend on the machine and on what else runs on it; the script prints the machine.
+"""
+
+import argparse
+import os
+import platform
+import resource
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import scipy
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from photonmap.gather import irradiance_estimate  # noqa: E402
+from photonmap.scatter import shoot_photons  # noqa: E402
+from photonmap.scene import load_scene  # noqa: E402
+from photonmap.store import PhotonMap  # noqa: E402
+from photonmap.trace import RayTracer  # noqa: E402
+
+MB = 1 << 20
+
+
+def resident_bytes():
+    """The process's resident memory now [bytes] (Linux /proc; 0 elsewhere)."""
+    try:
+        with open("/proc/self/status") as status:
+            for line in status:
+                if line.startswith("VmRSS:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return 0
+
+
+def release_freed_memory():
+    """Give freed heap memory back to the system (glibc's malloc_trim), so that resident
+    memory shows what is still in use; a no-op where there is no glibc."""
+    try:
+        import ctypes
+
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
+    except (OSError, AttributeError):
+        pass
+
+
+def peak_resident_bytes():
+    """The process's peak resident memory so far [bytes] (ru_maxrss is in KiB on Linux)."""
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return peak if sys.platform == "darwin" else peak * 1024
+
+
+def machine():
+    return (f"{platform.platform()}, {platform.processor() or platform.machine()}, "
+            f"{os.cpu_count()} CPUs, Python {platform.python_version()}, numpy "
+            f"{np.__version__}, scipy {scipy.__version__}")
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scene", default="cornell")
+    parser.add_argument("--photons", type=int, default=10_000_000,
+                        help="stored photons in the map (default 10 million)")
+    parser.add_argument("--queries", type=int, default=1 << 20,
+                        help="radiance-estimate look-ups to time (default 1M; 0: none)")
+    parser.add_argument("--k", type=int, default=100)
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--seed", type=int, default=1)
+    arguments = parser.parse_args(argv)
+
+    print(f"machine: {machine()}")
+    scene = load_scene(arguments.scene)
+    tracer = RayTracer(scene, workers=arguments.workers)
+
+    # 1. The photon pass, sized from a pilot run's photons stored per photon emitted
+    pilot, _ = shoot_photons(scene, tracer, 20_000, seed=arguments.seed,
+                             workers=arguments.workers)
+    per_emitted = len(pilot) / 20_000
+    emitted = int(np.ceil(1.03 * arguments.photons / per_emitted))
+    start = time.perf_counter()
+    records, stats = shoot_photons(scene, tracer, emitted, seed=arguments.seed,
+                                   workers=arguments.workers)
+    seconds = time.perf_counter() - start
+    if len(records) < arguments.photons:
+        raise SystemExit(f"only {len(records):,} photons stored; raise the margin")
+    records = records.select(slice(0, arguments.photons))
+    print(f"photon pass: {emitted:,} photons emitted, {stats.stored:,} stored, "
+          f"{seconds:.1f} s; the first {len(records):,} kept "
+          f"({records.position.nbytes * 4 / len(records) + 2:.0f} bytes each as float64 "
+          f"records)")
+
+    # 2. The map: counted bytes and measured growth of resident memory
+    release_freed_memory()
+    before = resident_bytes()
+    start = time.perf_counter()
+    photon_map = PhotonMap.from_records(records)
+    build = time.perf_counter() - start
+    release_freed_memory()                   # the packing's temporaries are not the map's
+    grown = resident_bytes() - before
+    arrays, tree, total = photon_map.bytes_per_photon()
+    n = len(photon_map)
+    print(f"photon map: {n:,} photons, built in {build:.1f} s")
+    print(f"  counted : {arrays:.1f} B arrays + {tree:.1f} B kd-tree (points "
+          f"{photon_map.tree.data.nbytes / n:.0f}, index {photon_map.tree.indices.nbytes / n:.0f}"
+          f", nodes {tree - 32:.1f}) = {total:.1f} bytes per photon, "
+          f"{total * n / MB:.0f} MiB")
+    print(f"  measured: resident memory grew {grown / MB:.0f} MiB while it was built = "
+          f"{grown / n:.1f} bytes per photon")
+    print(f"  aim     : <= 64 bytes per photon with the tree: "
+          f"{'met' if max(total, grown / n) <= 64 else 'NOT met'}")
+
+    # 3. Look-ups: k nearest photons at points of the map's own surfaces
+    if arguments.queries:
+        rng = np.random.default_rng(arguments.seed)
+        pick = rng.integers(0, len(records), arguments.queries)
+        position, normal = records.position[pick], records.normal[pick]
+        del records
+        start = time.perf_counter()
+        irradiance, _ = irradiance_estimate(photon_map, position, normal, k=arguments.k,
+                                            max_radius=0.1 * scene.extent,
+                                            workers=arguments.workers)
+        seconds = time.perf_counter() - start
+        print(f"gather: {arguments.queries:,} queries at k = {arguments.k}: {seconds:.1f} s "
+              f"({arguments.queries / seconds / 1e3:.0f} k queries/s); mean E "
+              f"{np.round(irradiance.mean(axis=0), 4).tolist()} W/m^2")
+
+    print(f"peak resident memory of the run: {peak_resident_bytes() / MB:.0f} MiB")
+
+
+if __name__ == "__main__":
+    main()
