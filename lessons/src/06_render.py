@@ -1,0 +1,181 @@
+# %% [markdown]
+# # Lesson 6 — Render: the image as Jensen's sum
+#
+# > *"Trace rays from the camera; specular and refractive surfaces are followed by the ray
+# > tracer. At the first diffuse point P, direct light comes from shadow rays to the
+# > lights, caustics from the caustic map, and indirect diffuse light from the global
+# > photon map (looked at directly, or through final gathering); there is no ambient term
+# > at all."*
+#
+# For every pixel sample (`photonmap/render.py`):
+#
+# $$L = \underbrace{L_e}_{\text{emitted}}
+#     + \underbrace{\textstyle\sum_l L_{\mathrm{direct}}}_{\text{shadow rays}}
+#     + \underbrace{w_r L_{\mathrm{reflected}} + w_t L_{\mathrm{refracted}}}_{\text{specular: the ray tracer}}
+#     + \underbrace{\tfrac{\rho_d}{\pi} \textstyle\sum_p \Delta\Phi_p / (\pi r^2)}_{\text{caustics: the caustic map}}
+#     + \underbrace{L_{\mathrm{indirect}}}_{\text{the global map}} .$$
+#
+# In this notebook you will learn
+#
+# 1. what each **term** of the sum looks like on its own, and how much light it brings;
+# 2. that they **add up** to the image, with nothing left over and no ambient term;
+# 3. the difference between looking the global map up **directly** at the first diffuse
+#    point and **final gathering**, against a reference image of the Cornell box.
+
+# %%
+# %matplotlib inline
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from photonmap import RenderSettings, load_scene, plots, render
+from photonmap.image import relative_mse
+
+rng = np.random.default_rng(7)         # the one seed of this notebook
+
+
+def settings_for(scene, **overrides):
+    """Small settings for the lesson (128 x 128), seeded from the notebook's generator."""
+    defaults = dict(width=128, height=128, workers=2, seed=int(rng.integers(1 << 16)))
+    return RenderSettings.for_scene(scene, **{**defaults, **overrides})
+
+
+# %% [markdown]
+# ## 1. Each term on its own
+#
+# `render` with `mode="components"` keeps each term in its own image
+# (`result.components`): **emitted** where the camera sees the light, **direct** light by
+# shadow rays at the first diffuse point, **specular**: whatever is seen in the mirror and
+# through the glass (the eye ray is followed, and the same terms are added where it lands),
+# **caustics** from the caustic map, and **indirect** diffuse light from the global map.
+# The scene is the Cornell box with a mirror sphere and a glass sphere.
+
+# %%
+spheres = load_scene("cornell-spheres")
+result = render(spheres, settings_for(spheres, mode="components", photons=50_000,
+                                      caustic_photons=100_000, spp=4, gather_rays=0))
+for line in result.plan:
+    print(line)
+
+names = ["emitted", "direct", "specular", "caustics", "indirect"]
+exposure = {"caustics": 4, "indirect": 2}                # the faint terms, brightened
+fig, axes = plt.subplots(2, 3, figsize=(12, 8.4))
+for ax, name in zip(axes.flat, names):
+    times = exposure.get(name, 1)
+    plots.show_image(ax, result.components[name], f"{name}" + (f" (x{times})" if times > 1 else ""),
+                     exposure=times)
+plots.show_image(axes.flat[-1], result.image, "their sum: the image")
+plt.tight_layout()
+plt.show()
+
+# %% [markdown]
+# ## 2. They add up
+#
+# The terms are disjoint: every contribution goes to exactly one of them, so their sum is
+# the image, pixel by pixel. Below, each term's share of the image's mean radiance. There
+# is no ambient term: every bit of light in the image is one of these five.
+
+# %%
+total = sum(result.components[name] for name in names)
+print(f"largest |sum of terms - image|: {np.abs(total - result.image).max():.2e} W/(m² sr)")
+share = np.array([result.components[name].mean() for name in names]) / result.image.mean()
+
+fig, ax = plt.subplots(figsize=(9, 3.2))
+left, above = 0.0, 0
+for name, part, colour in zip(names, share, plt.cm.Set2(np.arange(5))):
+    ax.barh(0, part, left=left, color=colour, edgecolor="w")
+    if part < 0.1:                      # a thin slice: its label above, staggered
+        height = 0.5 + 0.25 * above
+        ax.annotate(f"{name} {part:.0%}", (left + part / 2, 0.4), (left + part / 2, height),
+                    ha="center", fontsize=9, arrowprops=dict(arrowstyle="-", lw=0.6))
+        above += 1
+    else:
+        ax.text(left + part / 2, 0, f"{name}\n{part:.0%}", ha="center", va="center",
+                fontsize=9)
+    left += part
+ax.set(xlim=(0, 1), ylim=(-0.5, 1.1), yticks=[], xlabel="share of the image's mean radiance",
+       title="where the light in the image comes from (cornell-spheres)")
+plt.tight_layout()
+plt.show()
+
+# %% [markdown]
+# ## 3. The global map looked at directly, against final gathering
+#
+# Indirect light is the hard part: it is dim, it comes from everywhere, and the global map
+# has few photons for it. Three ways to get it, on the plain Cornell box (diffuse only) with
+# a deliberately small map of 20,000 photons:
+#
+# - **the global map alone** (`mode="photons"`, the lecture's step 2C): every term from the
+#   map, direct light included: blotchy, and blurred at the shadows;
+# - **shadow rays + the global map looked up directly** for the indirect light only (the
+#   map without its 0-bounce photons): the direct light is sharp, the indirect blotches
+#   are dimmer but still there;
+# - **shadow rays + final gathering**: at the first diffuse point, 16 cosine-distributed
+#   gather rays; where each lands, the irradiance precomputed from the map (Christensen's
+#   speed-up) gives its radiance. The map's blotches are averaged over the hemisphere:
+#
+# $$L_{\mathrm{indirect}}(x) \approx \rho_d(x)\, \frac{1}{N} \sum_{j=1}^{N}
+#   L(x_j), \qquad \omega_j \sim \frac{\cos\theta}{\pi}.$$
+#
+# The reference is Mitsuba 3's path tracer at 8192 samples per pixel (`tests/data/`),
+# averaged 2 x 2 to our 128 x 128 pixels; the error is the relative MSE
+# $\mathrm{mean}\,((x - \mathrm{ref})^2 / (\mathrm{ref}^2 + 0.01))$.
+
+# %%
+cornell = load_scene("cornell")
+mitsuba = np.load(Path("..") / "tests" / "data" / "cornell-256.npy").astype(np.float64)
+mitsuba = mitsuba.reshape(128, 2, 128, 2, 3).mean(axis=(1, 3))   # box filter to 128 x 128
+
+variants = [("the global map alone", dict(mode="photons", gather_rays=0)),
+            ("shadow rays + the global map", dict(mode="components", gather_rays=0)),
+            ("shadow rays + final gathering (16 rays)", dict(mode="components", gather_rays=16))]
+renders = {}
+for title, options in variants:                           # a loop over three renders
+    renders[title] = render(cornell, settings_for(cornell, photons=20_000, spp=8, **options))
+
+fig, axes = plt.subplots(1, 4, figsize=(16, 4.6))
+plots.show_image(axes[0], mitsuba, "Mitsuba 3, 8192 spp (reference)")
+for ax, (title, result) in zip(axes[1:], renders.items()):
+    seconds = sum(result.timings.values())
+    plots.show_image(ax, result.image, f"{title}\nrelative MSE {relative_mse(result.image, mitsuba):.4f}, "
+                                       f"{seconds:.1f} s")
+plt.tight_layout()
+plt.show()
+
+# %% [markdown]
+# The indirect term alone, brightened, shows the difference: looked up directly, the map's
+# low-frequency noise is seen as blotches, an error that more samples per pixel never
+# remove. Final gathering averages 16 look-ups spread over the room for every point: the
+# blotches turn into fine-grained noise, which more gather rays or more samples per pixel
+# do remove, at the price of 16 rays and look-ups per point.
+
+# %%
+fig, axes = plt.subplots(1, 2, figsize=(10, 5))
+for ax, title in zip(axes, list(renders)[1:]):
+    plots.show_image(ax, renders[title].components["indirect"], f"indirect term (x4):\n{title}",
+                     exposure=4)
+plt.tight_layout()
+plt.show()
+
+# %% [markdown]
+# ## Exercises
+#
+# 1. **Direct light.** `render.direct_light` is the shadow-ray term. Write your own (one
+#    shadow ray per light per point, sampled by area, with the solid-angle conversion
+#    $d\omega = \cos\theta_y \, dA / |x - y|^2$) in place of the body of `direct_light` in
+#    your copy of `photonmap/render.py`, and make
+#
+#        pytest tests/test_render.py
+#
+#    pass: it checks the closed sphere (radiance 1, direct light alone 1/2) and the
+#    Cornell box against Mitsuba's image.
+# 2. Render the Cornell box with 200,000 photons and no final gathering. Is it closer to
+#    the reference than final gathering with 20,000? Which costs more time?
+# 3. Set `gather_rays=4` and `gather_rays=64`. How does the error change, and the time?
+# 4. Remove the caustic map from `cornell-spheres` (`caustic_photons=0`): where does the
+#    light under the glass sphere go, and which term would have to carry it?
+#
+# **See also:** `photonmap/render.py`, `photonmap/finalgather.py`,
+# `python -m photonmap render cornell-spheres --mode components`; next lesson:
+# `07_error_vs_time.ipynb`.
