@@ -198,3 +198,22 @@ def test_skeleton_fails_and_reference_passes_the_steps_tests(step, tmp_path):
     assert rc == 0, output
     assert cases and not any(problems for _, problems, _ in cases), output
     assert not any(skipped for _, _, skipped in cases), output
+
+
+# The instructor's page lists what the generator blanks
+
+def test_assignments_page_lists_exactly_the_blanked_functions(tmp_path):
+    """lessons/ASSIGNMENTS.md's table: one row per step, naming the functions to write."""
+    import re
+
+    rows = {}
+    for line in (ROOT / "lessons" / "ASSIGNMENTS.md").read_text(encoding="utf-8").splitlines():
+        cells = [cell.strip() for cell in line.strip().strip("|").split("|")]
+        if len(cells) == 5 and cells[0] in assignment.STEPS:
+            rows[cells[0]] = re.findall(r"`([^`]+)`", cells[4])
+    assert set(rows) == set(assignment.STEPS)
+    for step in assignment.STEPS:
+        if not (ROOT / "photonmap" / f"{step}.py").exists():
+            continue
+        _, blanked = skeleton(step, tmp_path)
+        assert rows[step] == blanked, f"ASSIGNMENTS.md's {step} row is out of date"
