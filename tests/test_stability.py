@@ -287,6 +287,85 @@ def test_index_one_glass_vanishes_from_the_photon_map(scatter):
     assert np.allclose(plain.power.sum(axis=0), glass.power[first].sum(axis=0))
 
 
+def glass_over_floor(ior=None):
+    """A floor and a back wall lit by a point light, with a glass ball (if ``ior``)."""
+    shapes = [{"type": "rectangle", "material": "floor",
+               "rotate": {"axis": "x", "degrees": -90}, "scale": 2},
+              {"type": "rectangle", "material": "floor", "translate": [0, 1, -1], "scale": 2}]
+    if ior is not None:
+        shapes.append({"type": "sphere", "material": "glass", "center": [0, 0.4, 0],
+                       "radius": 0.4, "subdivisions": 4})
+    return scene_from_dict({
+        "camera": {"position": [0, 1.2, 3], "look_at": [0, 0.3, 0], "fov": 40,
+                   "width": 32, "height": 32},
+        "materials": {"floor": {"diffuse": 0.6},
+                      "glass": {"transmission": 1.0, "ior": ior or 1.5}},
+        "shapes": shapes,
+        "lights": [{"type": "point", "position": [0.3, 2.0, 0.5], "intensity": 3}]},
+        path=f"glass-{ior}")
+
+
+def test_index_one_glass_vanishes_from_the_image():
+    """Through the renderer: a glass ball of index 1.0 bends nothing (F = 0, w_t = 1), and
+    the light its shadow rays miss comes back through the caustic map. The image differs
+    from the one without the ball by less than the noise between two seeds without it
+    (measured: relative MSE 4e-4 against 1e-3); a ball of index 1.5 is plainly seen (its
+    difference is many times the noise)."""
+    settings = dict(photons=20_000, k=50, spp=4, caustic_photons=50_000, workers=2)
+    plain = render(glass_over_floor(), RenderSettings(seed=1, **settings)).image
+    noise = relative_mse(render(glass_over_floor(), RenderSettings(seed=2, **settings)).image,
+                         plain)
+    vanished = render(glass_over_floor(1.0), RenderSettings(seed=1, **settings)).image
+    seen = render(glass_over_floor(1.5), RenderSettings(seed=1, **settings)).image
+    assert relative_mse(vanished, plain) < noise, (relative_mse(vanished, plain), noise)
+    assert relative_mse(seen, plain) > 5 * noise
+
+
+def white_furnace(tmp_path, ior):
+    """A closed sphere (R = 2 m) whose wall both emits L_e = 1 inwards and reflects
+    rho = 0.5, so the radiance is L_e / (1 - rho) = 2 everywhere inside; with a lossless
+    glass ball of index ``ior`` (None: no ball)."""
+    import trimesh
+
+    sphere = trimesh.creation.icosphere(subdivisions=3)
+    faces = sphere.faces[:, ::-1]                       # wound inwards: it emits inwards
+    write_obj(tmp_path / "inward.obj", sphere.vertices, faces)
+    shapes = [{"type": "mesh", "file": "inward.obj", "material": "wall", "scale": 2.0}]
+    if ior is not None:
+        shapes.append({"type": "sphere", "material": "glass", "center": [0.2, -0.3, -0.6],
+                       "radius": 0.5, "subdivisions": 4})
+    return scene_from_dict({
+        "camera": {"position": [0, 0, 1.2], "look_at": [0, 0, 0], "fov": 60,
+                   "width": 24, "height": 24},
+        "materials": {"wall": {"diffuse": 0.5, "emission": 1.0},
+                      "glass": {"transmission": 1.0, "ior": ior or 1.5}},
+        "shapes": shapes}, path=tmp_path / "white-furnace.toml")
+
+
+@pytest.mark.parametrize("ior", IORS[1:])
+def test_lossless_glass_is_invisible_in_a_white_furnace(tmp_path, ior):
+    """Where the radiance is the same in every place and direction, a lossless dielectric
+    changes nothing: radiance / n^2 is kept through every refraction, and reflection and
+    refraction share the same L. Through the whole renderer (mirror and glass recursion
+    with 1/eta^2, the caustic map where shadow rays meet glass, the global map) the image
+    is L = 2: its mean within 1.5%, the pixels that see the ball within 3%. The k/(k-1)
+    bias of the estimate (2% of the indirect half) and the photon noise (pixel spread 5%,
+    over ~100 pixels on the ball) make these margins; measured: within 0.7% for both."""
+    scene = white_furnace(tmp_path, ior)
+    result = render(scene, RenderSettings(photons=20_000, k=50, spp=4,
+                                          caustic_photons=20_000, seed=1, workers=2))
+    image = result.image[..., 0].astype(np.float64)
+    assert np.all(np.isfinite(result.image))
+    assert abs(image.mean() - 2.0) < 0.03, image.mean()
+    camera = scene.camera
+    pixel = np.arange(camera.width * camera.height)
+    origin, direction = camera.generate_rays(pixel, np.full((len(pixel), 2), 0.5))
+    hits = RayTracer(scene, workers=1).intersect(origin, direction)
+    on_ball = hits.material == list(m.name for m in scene.materials).index("glass")
+    assert on_ball.sum() > 30
+    assert abs(image.ravel()[on_ball].mean() - 2.0) < 0.06, image.ravel()[on_ball].mean()
+
+
 @pytest.mark.parametrize("ior", IORS)
 def test_fresnel_at_normal_incidence_and_reciprocity(optics, ior):
     """F(0) = ((eta - 1) / (eta + 1))^2; F is the same seen from either side of the

@@ -89,7 +89,8 @@ for rho, colour in [(0.9, "tab:blue"), (0.99, "tab:orange")]:
                                        max_bounces=5000, workers=2)
     # each photon's hits: the records come sorted by photon, a new photon at bounces == 0
     hits = np.diff(np.append(np.flatnonzero(records.bounces == 0), len(records)))
-    ax.hist(hits, bins=np.geomspace(1, 2000, 40), histtype="step", color=colour,
+    bins = np.unique(np.round(np.geomspace(1, 3000, 40))) - 0.5    # whole numbers of hits
+    ax.hist(hits, bins=bins, histtype="step", color=colour,
             density=True, label=f"rho = {rho}: mean {hits.mean():.0f} hits")
     k = np.geomspace(1, 2000, 200)
     ax.plot(k, rho ** (k - 1) * (1 - rho), color=colour, ls=":", alpha=0.8)
@@ -158,6 +159,44 @@ for angle, t, f, r in zip(angles, total, optics.fresnel_dielectric(np.cos(angles
                           refracted):
     print(f"theta - theta_c = {angle - critical:+.1e} rad: F = {f:.6f}, total = {t}, "
           f"|t| = {np.linalg.norm(r):.12f}")
+
+# %% [markdown]
+# Through the renderer, the strictest test of glass is a **white furnace**: a closed
+# sphere whose wall both emits $L_e$ inwards and reflects $\rho$, so that the radiance is
+# $L_e / (1 - \rho)$ in every place and direction. A lossless glass ball changes nothing
+# there (radiance over $n^2$ is kept through every refraction), so it must vanish, at any
+# index: the eye rays' $1/\eta^2$, the caustic map behind the ball's shadow and the
+# global map all have to agree.
+
+# %%
+import tempfile
+from pathlib import Path
+
+import trimesh
+
+folder = Path(tempfile.mkdtemp())
+sphere = trimesh.creation.icosphere(subdivisions=3)
+with open(folder / "inward.obj", "w") as obj:        # faces wound inwards: it emits inwards
+    obj.writelines(f"v {x} {y} {z}\n" for x, y, z in sphere.vertices)
+    obj.writelines(f"f {a + 1} {c + 1} {b + 1}\n" for a, b, c in sphere.faces)
+fig, axes = plt.subplots(1, 3, figsize=(10, 3.4))
+for ax, ior in zip(axes, [1.33, 2.5, 4.0]):
+    white = scene_from_dict({
+        "camera": {"position": [0, 0, 1.2], "look_at": [0, 0, 0], "fov": 60,
+                   "width": 24, "height": 24},
+        "materials": {"wall": {"diffuse": 0.5, "emission": 1.0},
+                      "glass": {"transmission": 1.0, "ior": ior}},
+        "shapes": [{"type": "mesh", "file": "inward.obj", "material": "wall", "scale": 2.0},
+                   {"type": "sphere", "material": "glass", "center": [0.2, -0.3, -0.6],
+                    "radius": 0.5}]}, path=folder / "white.toml")
+    image = render(white, RenderSettings(photons=20_000, k=50, spp=4, caustic_photons=20_000,
+                                         seed=7, workers=2)).image[..., 0]
+    shown = ax.imshow(image, vmin=1.5, vmax=2.5, cmap="coolwarm")
+    ax.set_title(f"n = {ior}: mean {image.mean():.3f}", fontsize=10)
+    ax.axis("off")
+fig.colorbar(shown, ax=axes, label="radiance (exact: 2)")
+plt.suptitle("a glass ball in the white furnace: only the photon noise remains")
+plt.show()
 
 # %% [markdown]
 # ## 3. Scale
