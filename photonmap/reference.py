@@ -359,18 +359,21 @@ def sample_passes(scene, spp, *, seed=1, width=None, height=None, workers=2,
     tracer = tracer or RayTracer(scene, workers=1)
     materials = Materials.of(scene)
     pixel = np.arange(camera.width * camera.height)
-    seeds = np.random.SeedSequence(seed).spawn(spp)
+    root = np.random.SeedSequence(seed)
     workers = max(1, int(workers))
 
-    def one_pass(number):
+    def one_pass(number_and_seed):
+        number, pass_seed = number_and_seed
         radiance, cut = trace_paths(scene, tracer, camera, pixel, materials,
-                                    rng=np.random.default_rng(seeds[number]),
+                                    rng=np.random.default_rng(pass_seed),
                                     max_depth=max_depth)
         return SamplePass(number, radiance, cut)
 
     with ThreadPoolExecutor(workers) as pool:
         for start in range(0, spp, workers):
-            yield from pool.map(one_pass, range(start, min(start + workers, spp)))
+            numbers = range(start, min(start + workers, spp))
+            # Children are spawned in order, a few at a time: child s is pass s's seed
+            yield from pool.map(one_pass, zip(numbers, root.spawn(len(numbers))))
 
 
 def path_trace(scene, spp, *, seed=1, width=None, height=None, workers=2, progress=None,

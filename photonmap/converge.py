@@ -1,0 +1,425 @@
+"""Error against run time: every method, at growing effort, against the right answer.
+
+Photon mapping trades noise for bias; this module measures the trade instead of asserting
+it. Each method runs at doubling effort until its time budget is spent, and each image is
+compared with the scene's exact image (:mod:`photonmap.closed_form`) or a reference
+(Mitsuba's for ``cornell``, a file given, or one path-traced on the fly):
+
+- ``photons``: the global photon map looked at directly (``render`` mode photons), k
+  nearest photons, at 2x more photons each time;
+- ``jensen``: Jensen's full render (``render.render`` at the scene's defaults: shadow rays
+  for direct light, the global map for indirect light, final gathering where the render
+  module offers it), at 2x more photons each time;
+- ``fixed-radius``: photon mapping with one fixed radius, the photons of more and more
+  passes added up (progressive photon mapping with alpha = 1), at 2x more passes;
+- ``ppm``: stochastic progressive photon mapping (alpha = 2/3), at 2x more passes;
+- ``path``: the reference path tracer, at 2x more samples per pixel.
+
+Measures, per method and setting, over S seeds (w = 1 / (ref^2 + 0.01) per pixel and
+channel, the weight of ``image.relative_mse``):
+
+- seconds: the mean wall time of one run (for the progressive methods and the path
+  tracer, the time to reach that many passes or samples in one run);
+- RMSE and relative MSE: the mean over the seeds of each run's;
+- variance: ``mean(w s^2)``, s^2 the pixel's sample variance over the seeds;
+- bias squared: ``mean(w (mean image - ref)^2) - variance / S``, the part of the error
+  no number of seeds removes (clipped at 0; it includes the reference's own noise).
+
+So relative MSE ~ bias squared + variance. Both need S >= 2; with one seed they are empty.
+"""
+
+import csv
+import math
+import os
+import time
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+import numpy as np
+
+from .closed_form import exact_image
+from .image import relative_mse, rmse, save_image
+from .progressive import ProgressiveSettings, progressive_passes
+from .reference import path_trace, sample_passes
+from .render import RenderSettings, render
+from .scene import SceneError
+
+METHODS = ("photons", "jensen", "fixed-radius", "ppm", "path")
+LABELS = {"photons": "global map, looked at directly (k nearest)",
+          "jensen": "Jensen's render (shadow rays + global map)",
+          "fixed-radius": "fixed-radius photon mapping (alpha = 1)",
+          "ppm": "progressive photon mapping (alpha = 2/3)",
+          "path": "path tracer"}
+DATA = Path(__file__).resolve().parent.parent / "tests" / "data"
+REFERENCE_FILES = {"cornell": DATA / "cornell-256.npy"}     # Mitsuba 3, 8192 spp
+FIRST_PHOTONS = 31_250          # the photon counts of photons and jensen: 31,250 x 2^i
+JENSEN_GATHER_RAYS = 32         # final-gathering rays, where the scene does not say
+RELATIVE_OFFSET = 0.01          # the 0.01 of image.relative_mse
+REFERENCE_SEED = 1_000_003      # a reference made here never shares the methods' seeds
+
+
+@dataclass(frozen=True)
+class ConvergeSettings:
+    """What converge runs.
+
+    Attributes
+    ----------
+    methods : tuple of str, from METHODS
+    seconds : float, each method's budget per seed: its effort doubles while the next
+        step is expected to fit
+    seeds : int, independent runs of each setting (2 or more for bias and variance)
+    width, height : int or None, the image size (None: the scene camera's)
+    workers : int, threads
+    ppm_photons : int, photons per pass of the progressive methods
+    reference_spp : int, samples per pixel of a reference made on the fly
+    """
+
+    methods: tuple = METHODS
+    seconds: float = 45.0
+    seeds: int = 2
+    width: int = None
+    height: int = None
+    workers: int = 2
+    ppm_photons: int = 100_000
+    reference_spp: int = 1024
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """One row of the table: a method at one setting, against the reference.
+
+    Attributes
+    ----------
+    method, setting : str (setting like ``photons=125000``, ``passes=8``, ``spp=16``)
+    effort : float, the number in the setting
+    seconds : float, mean wall time of one run [s]
+    rmse : float, mean over seeds [W / (m^2 sr)]
+    relative_mse : float, mean over seeds
+    bias2, variance : float, in relative-MSE units; NaN with one seed
+    seeds : int
+    """
+
+    method: str
+    setting: str
+    effort: float
+    seconds: float
+    rmse: float
+    relative_mse: float
+    bias2: float
+    variance: float
+    seeds: int
+
+
+# The error of a setting, from its images over the seeds
+
+def measure(method, setting, effort, images, seconds, reference):
+    """A :class:`Measurement` from the images (one per seed) of one setting."""
+    images = np.asarray(images, dtype=np.float64)               # (S, h, w, 3)
+    weight = 1.0 / (reference**2 + RELATIVE_OFFSET)
+    seeds = len(images)
+    if seeds >= 2:
+        variance = float(np.mean(weight * images.var(axis=0, ddof=1)))
+        bias2 = max(float(np.mean(weight * (images.mean(axis=0) - reference) ** 2))
+                    - variance / seeds, 0.0)
+    else:
+        variance = bias2 = math.nan
+    return Measurement(method, setting, float(effort), float(np.mean(seconds)),
+                       float(np.mean([rmse(image, reference) for image in images])),
+                       float(np.mean([relative_mse(image, reference) for image in images])),
+                       bias2, variance, seeds)
+
+
+# Each method at growing effort
+#
+# Each yields (setting, effort, image, seconds) at doubling effort. With a ``budget`` [s]
+# it stops once the next step is not expected to fit; with None it goes on for as long
+# as the caller asks (the other seeds follow the first seed's steps). The seconds count
+# rendering only, not the time the caller spends between steps.
+
+def photon_count_steps(scene, settings, seed, mode, budget):
+    """render() at 31,250 x 2^i photons, a new render each time."""
+    photons, spent, last = FIRST_PHOTONS, 0.0, 0.0
+    while budget is None or last == 0.0 or spent + 2.2 * last <= budget:
+        render_settings = RenderSettings.for_scene(
+            scene, photons=photons, mode=mode, seed=seed, width=settings.width,
+            height=settings.height, workers=settings.workers,
+            **(final_gathering(scene) if mode == "full" else {}))
+        start = time.perf_counter()
+        result = render(scene, render_settings)
+        last = time.perf_counter() - start
+        spent += last
+        yield f"photons={photons}", photons, result.image, last
+        photons *= 2
+
+
+def final_gathering(scene):
+    """The jensen method's final gathering, where the render module has it: the scene's
+    own ``gather_rays``, else JENSEN_GATHER_RAYS."""
+    if "gather_rays" not in {f.name for f in fields(RenderSettings)}:
+        return {}
+    return {"gather_rays": scene.render.get("gather_rays", JENSEN_GATHER_RAYS)}
+
+
+def progressive_steps(scene, settings, seed, alpha, budget):
+    """One progressive run, read after 1, 2, 4, ... passes."""
+    run = ProgressiveSettings(passes=1 << 30, photons=settings.ppm_photons, alpha=alpha,
+                              seed=seed, width=settings.width, height=settings.height,
+                              workers=settings.workers)
+    shape = image_shape(scene, settings)
+    rendering, last_pass = 0.0, 0.0
+    resumed = time.perf_counter()
+    for statistics in progressive_passes(scene, run):
+        now = time.perf_counter()
+        last_pass = now - resumed
+        rendering += last_pass
+        passes = statistics.passes
+        if passes & (passes - 1) == 0:                          # a power of two
+            yield (f"passes={passes}", passes, statistics.radiance().reshape(shape),
+                   rendering)
+            # the next reading comes after as many passes again as were done
+            if budget is not None and 2.0 * rendering > budget:
+                return
+        resumed = time.perf_counter()
+
+
+def path_steps(scene, settings, seed, budget):
+    """One path-tracing run, read after 1, 2, 4, ... samples per pixel."""
+    height, width, _ = image_shape(scene, settings)
+    total = np.zeros((width * height, 3))
+    rendering = 0.0
+    resumed = time.perf_counter()
+    for sample in sample_passes(scene, 1 << 30, seed=seed, width=width, height=height,
+                                workers=settings.workers):
+        total += sample.radiance
+        rendering += time.perf_counter() - resumed
+        spp = sample.number + 1
+        if spp & (spp - 1) == 0:
+            yield f"spp={spp}", spp, (total / spp).reshape(height, width, 3), rendering
+            if budget is not None and 2.0 * rendering > budget:
+                return
+        resumed = time.perf_counter()
+
+
+def method_steps(method, scene, settings, seed, budget):
+    """The (setting, effort, image, seconds) steps of one method and seed."""
+    if method == "photons":
+        return photon_count_steps(scene, settings, seed, "photons", budget)
+    if method == "jensen":
+        return photon_count_steps(scene, settings, seed, "full", budget)
+    if method == "fixed-radius":
+        return progressive_steps(scene, settings, seed, 1.0, budget)
+    if method == "ppm":
+        return progressive_steps(scene, settings, seed, 2.0 / 3.0, budget)
+    if method == "path":
+        return path_steps(scene, settings, seed, budget)
+    raise ValueError(f"unknown method {method!r}: choose from {', '.join(METHODS)}")
+
+
+def image_shape(scene, settings):
+    return (settings.height or scene.camera.height, settings.width or scene.camera.width, 3)
+
+
+# The reference: exact, a file, or path-traced now
+
+@dataclass(frozen=True)
+class Reference:
+    """What the methods are measured against.
+
+    Attributes
+    ----------
+    image : (height, width, 3) float64
+    source : str, where it came from
+    noise : float, its own expected relative MSE against the truth (0 if exact)
+    """
+
+    image: np.ndarray
+    source: str
+    noise: float
+
+
+def block_average(image, height, width, source):
+    """``image`` at height x width by averaging blocks of pixels: a box-filtered
+    reference at a size that divides its own is exactly the box-filtered image there."""
+    big_height, big_width, _ = image.shape
+    if (big_height, big_width) == (height, width):
+        return image
+    if big_height % height or big_width % width or big_height // height != big_width // width:
+        raise SceneError(source, "--size", f"{width}x{height} does not divide the "
+                                           f"reference's {big_width}x{big_height}")
+    factor = big_height // height
+    return image.reshape(height, factor, width, factor, 3).mean(axis=(1, 3))
+
+
+def load_reference_file(path, height, width):
+    path = Path(path)
+    if not path.exists():
+        raise SceneError(path, "--reference", "no such file")
+    try:
+        image = np.load(path).astype(np.float64)
+    except Exception as error:  # numpy raises several kinds for a file that is not .npy
+        raise SceneError(path, "--reference", f"not a .npy image ({error})") from None
+    if image.ndim != 3 or image.shape[2] != 3:
+        raise SceneError(path, "--reference", f"shape {image.shape} is not (height, "
+                                              "width, 3)")
+    if not np.all(np.isfinite(image)):
+        raise SceneError(path, "--reference", "holds NaN or Inf")
+    return block_average(image, height, width, path)
+
+
+def find_reference(scene, settings, reference_file=None, out=None, say=print):
+    """The reference image: ``reference_file``, else the closed form, else the scene's
+    known reference (``cornell``: Mitsuba's), else the path tracer at reference_spp (written
+    to ``out``/SCENE-reference.npy so it can be given next time)."""
+    height, width, _ = image_shape(scene, settings)
+    if reference_file is not None:
+        return Reference(load_reference_file(reference_file, height, width),
+                         f"file {reference_file}", 0.0)
+    exact = exact_image(scene, width, height)
+    if exact is not None:
+        return Reference(exact, "closed form (photonmap.closed_form)", 0.0)
+    known = REFERENCE_FILES.get(scene.name)
+    if known is not None and known.exists():
+        return Reference(load_reference_file(known, height, width), f"file {known}", 0.0)
+    say(f"reference: path tracing {scene.name} at {settings.reference_spp} spp ...")
+    result = path_trace(scene, settings.reference_spp, seed=REFERENCE_SEED, width=width,
+                        height=height, workers=settings.workers)
+    image = result.image.astype(np.float64)
+    noise = float(np.mean(result.variance / (image**2 + RELATIVE_OFFSET)))
+    source = f"path tracer, {settings.reference_spp} spp, seed {REFERENCE_SEED}"
+    if out is not None:
+        written = save_image(Path(out) / f"{scene.name}-reference.png", result.image)
+        source += f" (saved as {written[1]})"
+    say(f"reference: {result.seconds:.1f} s, its own relative MSE about {noise:.2g}")
+    return Reference(image, source, noise)
+
+
+# The whole comparison
+
+def converge(scene, settings=None, *, reference_file=None, out=None, say=print):
+    """Run every method at growing effort against the reference; write CSV and plot.
+
+    Parameters
+    ----------
+    scene : Scene
+    settings : ConvergeSettings
+    reference_file : path or None, a .npy reference image
+    out : path or None, the directory for SCENE-converge.csv and .png (None: write
+        nothing)
+    say : callable, prints the table as it goes
+
+    Returns
+    -------
+    measurements : list of Measurement
+    written : list of Path
+    """
+    settings = settings or ConvergeSettings()
+    for method in settings.methods:
+        if method not in METHODS:
+            raise SceneError("converge", "--methods",
+                             f"unknown method {method!r} (known: {', '.join(METHODS)})")
+    if settings.seeds < 1:
+        raise SceneError("converge", "--seeds", "must be at least 1")
+    if out is not None:
+        Path(out).mkdir(parents=True, exist_ok=True)
+    reference = find_reference(scene, settings, reference_file, out, say)
+    height, width, _ = reference.image.shape
+    say(f"{scene.name}: {width}x{height}, reference: {reference.source}")
+    say(f"each method {settings.seconds:g} s per seed, {settings.seeds} seed(s); "
+        f"{os.cpu_count()} CPUs")
+    say(table_header())
+    measurements = []
+    for method in settings.methods:
+        runs = [method_steps(method, scene, settings, seed,
+                             settings.seconds if seed == 1 else None)
+                for seed in range(1, settings.seeds + 1)]
+        try:
+            for first in runs[0]:           # the first seed sets the pace
+                steps = [first] + [next(run) for run in runs[1:]]
+                row = measure(method, first[0], first[1], [step[2] for step in steps],
+                              [step[3] for step in steps], reference.image)
+                measurements.append(row)
+                say(table_row(row))
+        finally:
+            for run in runs:
+                run.close()
+    written = []
+    if out is not None:
+        written.append(write_csv(Path(out) / f"{scene.name}-converge.csv", scene,
+                                 measurements))
+        written.append(plot(Path(out) / f"{scene.name}-converge.png", scene, measurements,
+                            reference, settings))
+    return measurements, written
+
+
+def table_header():
+    return (f"{'method':<14}{'setting':<18}{'seconds':>9}{'RMSE':>11}{'rel. MSE':>11}"
+            f"{'bias^2':>11}{'variance':>11}")
+
+
+def table_row(row):
+    def number(value):
+        return f"{'-':>11}" if math.isnan(value) else f"{value:11.3g}"
+    return (f"{row.method:<14}{row.setting:<18}{row.seconds:9.2f}{number(row.rmse)}"
+            f"{number(row.relative_mse)}{number(row.bias2)}{number(row.variance)}")
+
+
+def write_csv(path, scene, measurements):
+    """One row per measurement: scene, method, setting, effort, seeds, seconds, rmse,
+    relative_mse, bias2, variance (the last two empty with one seed)."""
+    with open(path, "w", newline="", encoding="utf-8") as file:
+        writer = csv.writer(file)
+        writer.writerow(["scene", "method", "setting", "effort", "seeds", "seconds",
+                         "rmse", "relative_mse", "bias2", "variance"])
+        for row in measurements:
+            writer.writerow([scene.name, row.method, row.setting, f"{row.effort:g}",
+                             row.seeds, f"{row.seconds:.4f}", f"{row.rmse:.6g}",
+                             f"{row.relative_mse:.6g}",
+                             "" if math.isnan(row.bias2) else f"{row.bias2:.6g}",
+                             "" if math.isnan(row.variance) else f"{row.variance:.6g}"])
+    return path
+
+
+def read_csv(path):
+    """The measurements of a CSV written by :func:`write_csv`."""
+    with open(path, newline="", encoding="utf-8") as file:
+        return [Measurement(row["method"], row["setting"], float(row["effort"]),
+                            float(row["seconds"]), float(row["rmse"]),
+                            float(row["relative_mse"]),
+                            float(row["bias2"]) if row["bias2"] else math.nan,
+                            float(row["variance"]) if row["variance"] else math.nan,
+                            int(row["seeds"]))
+                for row in csv.DictReader(file)]
+
+
+def plot(path, scene, measurements, reference, settings):
+    """Relative MSE against seconds, log-log, one line per method, and a 1/t guide."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axes = plt.subplots(figsize=(7.0, 4.6), dpi=100)
+    for method in METHODS:
+        rows = [row for row in measurements if row.method == method]
+        if rows:
+            axes.loglog([row.seconds for row in rows], [row.relative_mse for row in rows],
+                        "o-", markersize=4, label=LABELS[method])
+    path_rows = [row for row in measurements if row.method == "path"]
+    if path_rows:
+        first = path_rows[0]
+        t = np.array([first.seconds, max(row.seconds for row in measurements)])
+        axes.loglog(t, first.relative_mse * first.seconds / t, "k:", linewidth=1,
+                    label="1/t")
+    if reference.noise > 0:
+        axes.axhline(reference.noise, color="grey", linewidth=0.8, linestyle="--",
+                     label="the reference's own noise")
+    axes.set_xlabel("seconds (wall, one run)")
+    axes.set_ylabel("relative MSE")
+    axes.set_title(f"{scene.name}: error against run time ({settings.seeds} seed(s), "
+                   f"{os.cpu_count()} CPUs)", fontsize=10)
+    axes.grid(True, which="both", linewidth=0.3)
+    axes.legend(fontsize=8)
+    figure.tight_layout()
+    figure.savefig(path)
+    plt.close(figure)
+    return path
