@@ -91,11 +91,11 @@ plt.show()
 #   good to half a degree;
 # - bounce count and path type, 1 byte each.
 #
-# Jensen's photon (*Realistic Image Synthesis Using Photon Mapping*, §6.2) is 20 bytes:
-# float32 position (12), power as shared-exponent RGBE (4), direction as two bytes
-# $(\theta, \phi)$ (2) and a 2-byte flag for the kd-tree's splitting plane, because his
-# tree is the photon array itself, sorted. A naive map of float64 records beside a
-# cKDTree costs far more.
+# Jensen's photon (*Realistic Image Synthesis Using Photon Mapping*, the chapter on the
+# photon map's data structure) is 20 bytes: float32 position (12), power as
+# shared-exponent RGBE (4), direction as two bytes $(\theta, \phi)$ (2) and a 2-byte flag
+# for the kd-tree's splitting plane, because his tree is the photon array itself, sorted.
+# A naive map of float64 records beside a cKDTree costs far more.
 
 # %%
 n = len(photon_map)
