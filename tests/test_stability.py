@@ -774,6 +774,43 @@ def test_edge_bias_is_the_missing_part_of_the_disc(gather, store):
     assert irradiance[0, 0] < 0.55 * density              # half the light at the edge
 
 
+def test_corner_normal_test_keeps_the_wall_out(gather, store):
+    """A corner: a floor (y = 0, x >= 0, normal +y) with lambda_f photons per m^2 meets a
+    wall (x = 0, y >= 0, normal +x) with lambda_w = 3 lambda_f. On the floor at distance
+    d from the corner the sphere of radius r holds floor photons on the part of its disc
+    with x >= 0, pi r^2 f(d, r), and wall photons on a half disc of area
+    pi (r^2 - d^2) / 2. With the normal test the estimate is lambda_f f(d, r) (the edge
+    bias alone); without it the wall adds lambda_w (r^2 - d^2) / (2 r^2). Fixed disc
+    (k beyond any disc's count), tolerance 4 Poisson standard errors."""
+    rng = np.random.default_rng(16)
+    n_floor, side = 300_000, 0.3                       # floor [0, 0.3] x [-0.3, 0.3]
+    n_wall = 3 * n_floor                               # wall  [0, 0.3] x [-0.3, 0.3], 3x
+    floor = np.column_stack([side * rng.random(n_floor), np.zeros(n_floor),
+                             2 * side * rng.random(n_floor) - side])
+    wall = np.column_stack([np.zeros(n_wall), side * rng.random(n_wall),
+                            2 * side * rng.random(n_wall) - side])
+    density = n_floor / (2 * side * side)
+    from photonmap.scatter import PhotonRecords
+
+    up, right = np.tile([0.0, 1, 0], (n_floor, 1)), np.tile([1.0, 0, 0], (n_wall, 1))
+    photon_map = store.PhotonMap.from_records(PhotonRecords(
+        np.concatenate([floor, wall]), -np.concatenate([up, right]),
+        np.ones((n_floor + n_wall, 3)), np.concatenate([up, right]),
+        np.ones(n_floor + n_wall, np.uint8), np.full(n_floor + n_wall, 2, np.uint8)))
+    r = 0.05
+    d = np.array([0.0, 0.02, 0.04, 0.08])
+    query = np.column_stack([d, np.zeros(4), np.zeros(4)])
+    normal = np.tile([0.0, 1, 0], (4, 1))
+    kept, _ = gather.irradiance_estimate(photon_map, query, normal, k=60_000, max_radius=r)
+    leaked, _ = gather.irradiance_estimate(photon_map, query, normal, k=60_000,
+                                           max_radius=r, normal_cos=-1.0)
+    floor_part = density * circle_fraction_inside(d, r)
+    wall_part = 3 * density * np.maximum(r * r - d * d, 0) / (2 * r * r)
+    for estimate, expected in [(kept[:, 0], floor_part), (leaked[:, 0], floor_part + wall_part)]:
+        sigma = np.sqrt(expected * np.pi * r * r) / (np.pi * r * r)
+        assert np.all(np.abs(estimate - expected) < 4 * sigma + 1e-9), (estimate, expected)
+
+
 # 9. Bad input: refused before any photon is traced, one line, exit status 2
 
 GOOD_SCENE = """
