@@ -353,7 +353,9 @@ def scene_from_dict(data, path="<dict>"):
                     path, entry_name, entry):
                 part_name = f"{entry.get('name', f'shape{number}')}/{mtl_name}"
                 material_index[part_name] = len(materials)
-                materials.append(material)
+                materials.append(Material(part_name, material.diffuse, material.specular,
+                                          material.transmission, material.ior,
+                                          material.emission))
                 parts.append((part_name, part_triangles, part_normals,
                               material_index[part_name]))
         else:

@@ -1,0 +1,230 @@
+"""The caustic map: aimed photons keep the power of uniform emission, only L S+ D paths are
+kept, and the caustics land where geometric optics puts them.
+
+- Aiming: photons sent only into the cones of the specular objects' bounding spheres,
+  with the power corrected by the mixture density, must carry what uniform emission
+  sends along L S+ D paths: the caustic map's total power is compared with that of the
+  global map's own L S+ D photons (shot uniformly), within their standard errors. For one
+  target seen from a point light the aimed power is exactly I * Omega.
+- A ball lens (n = 1.5, R = 1) under parallel light: the paraxial focus is
+  n R / (2 (n - 1)) = 1.5 R from the centre and the marginal rays cross the axis nearer
+  (spherical aberration), so the caustic is brightest on the axis between 1.39 R and
+  1.5 R. Measured with the caustic map on screens at several distances.
+- A mirror ring of radius R under parallel light in its plane: the nephroid, whose cusp is
+  R/2 from the centre (the paraxial focus of a concave mirror of radius R).
+"""
+
+import numpy as np
+import pytest
+
+from photonmap.emit import Photons
+from photonmap.render import RenderSettings, render
+from photonmap.scene import load_scene, scene_from_dict
+from photonmap.store import PhotonMap
+from photonmap.trace import RayTracer
+
+
+@pytest.fixture
+def caustics(impl):
+    return impl("caustics")
+
+
+@pytest.fixture
+def scatter(impl):
+    return impl("scatter")
+
+
+# No specular surface, no caustic map
+
+def test_a_scene_without_specular_surfaces_builds_no_caustic_map(caustics):
+    scene = load_scene("cornell")
+    caustic_map, stats = caustics.build_caustic_map(scene, RayTracer(scene, workers=1),
+                                                    10_000, seed=1)
+    assert caustic_map is None and stats.targets == 0 and stats.aimed == 0
+    result = render(scene, RenderSettings.for_scene(scene, photons=2_000, spp=1, width=8,
+                                                   height=8))
+    assert result.caustic_map is None
+    assert "caustic map: left out (no specular or refractive surface)" in result.plan
+
+
+# Aiming keeps the power
+
+def two_spheres_under_a_point_light():
+    # The two spheres overlap as seen from the light, so a direction can lie in both
+    # cones: the mixture density matters.
+    return scene_from_dict({
+        "camera": {"position": [0, 1, 3], "look_at": [0, 0, 0], "fov": 40, "width": 8,
+                   "height": 8},
+        "materials": {"floor": {"diffuse": 0.7}, "mirror": {"specular": 0.9},
+                      "glass": {"transmission": 1.0, "ior": 1.5}},
+        "shapes": [{"type": "rectangle", "material": "floor", "scale": 3,
+                    "rotate": {"axis": "x", "degrees": -90}},
+                   {"type": "sphere", "material": "mirror", "center": [-0.15, 0.4, 0],
+                    "radius": 0.2, "subdivisions": 4},
+                   {"type": "sphere", "material": "glass", "center": [0.2, 0.45, 0.05],
+                    "radius": 0.2, "subdivisions": 4}],
+        "lights": [{"type": "point", "position": [0, 1.3, 0], "intensity": 2.0}],
+    })
+
+
+def power_and_error(power):
+    """Summed power of photons (n, 3) and its standard error (photons independent)."""
+    total = power.sum(axis=1)
+    return total.sum(), np.sqrt(np.sum(total**2))
+
+
+@pytest.mark.parametrize("scene_name", ["two spheres, point light", "cornell-spheres"])
+def test_aimed_photons_carry_the_power_of_uniform_emission(caustics, scatter, scene_name):
+    # Both estimates are sums of independent photons; their difference must lie within
+    # 4 standard errors (a false alarm about once in 16,000 runs).
+    if scene_name == "cornell-spheres":
+        scene = load_scene("cornell-spheres")
+    else:
+        scene = two_spheres_under_a_point_light()
+    tracer = RayTracer(scene, workers=2)
+    caustic_map, stats = caustics.build_caustic_map(scene, tracer, 60_000, seed=3)
+    records, _ = scatter.shoot_photons(scene, tracer, 300_000, seed=4)
+    uniform = records.path == scatter.CAUSTIC
+    aimed_power, aimed_error = power_and_error(caustic_map.power.astype(np.float64))
+    uniform_power, uniform_error = power_and_error(records.power[uniform])
+    assert abs(aimed_power - uniform_power) < 4 * np.hypot(aimed_error, uniform_error)
+    # aiming is what makes the caustic map cheap: nearly every aimed photon hits
+    assert stats.aimed == 60_000 and stats.hit > 0.5 * stats.aimed
+    assert stats.stored == len(caustic_map)
+    # only L S+ D photons: after one or more specular bounces, on a diffuse surface
+    assert np.all(caustic_map.path == scatter.CAUSTIC) and np.all(caustic_map.bounces >= 1)
+
+
+def test_one_cone_from_a_point_light_carries_exactly_i_omega(caustics):
+    scene = two_spheres_under_a_point_light()
+    targets = caustics.specular_targets(scene)[:1]
+    light = scene.point_lights[0]
+    photons = caustics.aim_photons(light, targets, np.array([5000]), 0, 5000,
+                                   rng=np.random.default_rng(0))
+    distance = np.linalg.norm(targets[0].center - light.position)
+    omega = 2 * np.pi * (1 - np.sqrt(1 - (targets[0].radius / distance) ** 2))
+    assert np.allclose(photons.power.sum(axis=0), light.intensity * omega, rtol=1e-9)
+    # and every direction lies inside the cone
+    to_center = (targets[0].center - light.position) / distance
+    cos_max = np.sqrt(1 - (targets[0].radius / distance) ** 2)
+    assert np.all(photons.direction @ to_center >= cos_max - 1e-12)
+
+
+def test_same_seed_same_caustic_map_whatever_the_workers(caustics):
+    scene = two_spheres_under_a_point_light()
+    tracer = RayTracer(scene, workers=2)
+    one, _ = caustics.build_caustic_map(scene, tracer, 40_000, seed=9, workers=1)
+    two, _ = caustics.build_caustic_map(scene, tracer, 40_000, seed=9, workers=2)
+    assert np.array_equal(one.position, two.position)
+    assert np.array_equal(one.power, two.power)
+
+
+# Where the caustics land
+
+def ball_and_screen(distance):
+    return scene_from_dict({
+        "camera": {"position": [0, 0, 5], "look_at": [0, 0, 0], "fov": 30, "width": 4,
+                   "height": 4},
+        "materials": {"glass": {"transmission": 1.0, "ior": 1.5},
+                      "screen": {"diffuse": 1.0}},
+        "shapes": [{"type": "sphere", "radius": 1, "material": "glass", "subdivisions": 5},
+                   {"type": "rectangle", "material": "screen", "translate": [0, 0, -distance],
+                    "scale": 3}],
+        "lights": [{"type": "point", "position": [0, 0, 4], "intensity": 1}],
+    })
+
+
+def parallel_photons_onto_the_ball(n, rng):
+    """Photons along -z, uniform over the ball's disc, irradiance 1 W/m^2."""
+    radius = np.sqrt(rng.random(n))
+    angle = 2 * np.pi * rng.random(n)
+    position = np.stack([radius * np.cos(angle), radius * np.sin(angle), np.full(n, 2.0)],
+                        axis=1)
+    direction = np.tile([0.0, 0.0, -1.0], (n, 1))
+    return Photons(position, direction, np.full((n, 3), np.pi / n))
+
+
+def test_a_glass_ball_focuses_between_1_39_and_1_5_radii(caustics):
+    # The irradiance on the axis, estimated in a disc of radius 0.01 R (cone filter), on
+    # screens 1.30 to 1.60 R from the centre: measured peak at 1.45 R (1.425 R with a
+    # 0.02 R disc, 1.475 R with 0.005 R), with 20,000 photons 5,000+ of them in the disc
+    # at the peak, so the noise (1-2%) is far below the 15% step to the neighbours.
+    distances = np.array([1.30, 1.35, 1.40, 1.425, 1.45, 1.475, 1.50, 1.55, 1.60])
+    on_axis = []
+    for distance in distances:
+        scene = ball_and_screen(distance)
+        rng = np.random.default_rng(12)
+        records, _ = caustics.trace_caustic_photons(
+            scene, RayTracer(scene, workers=2), parallel_photons_onto_the_ball(20_000, rng),
+            rng=rng)
+        caustic_map = PhotonMap.from_records(records)
+        radiance = caustics.caustic_radiance(
+            caustic_map, np.array([[0.0, 0.0, -distance]]), np.array([[0.0, 0.0, 1.0]]),
+            np.ones((1, 3)), k=len(caustic_map), max_radius=0.01)
+        on_axis.append(np.pi * radiance[0, 0])          # E = pi L / rho, rho = 1
+    on_axis = np.array(on_axis)
+    focus = distances[np.argmax(on_axis)]
+    assert 1.39 <= focus <= 1.5, dict(zip(distances, on_axis.round()))
+    # a real focus: far brighter than the parallel light (1 W/m^2) and than both ends
+    assert on_axis.max() > 1000 and on_axis.max() > 2 * max(on_axis[0], on_axis[-1])
+
+
+def write_ring(path, radius, height, segments=360):
+    """An open cylinder of ``radius`` about the y axis, normals towards the axis."""
+    angle = 2 * np.pi * np.arange(segments) / segments
+    lines = []
+    for y in (0.0, height):
+        lines += [f"v {radius * np.cos(a):.9f} {y:.9f} {radius * np.sin(a):.9f}"
+                  for a in angle]
+    lines += [f"vn {-np.cos(a):.9f} 0 {-np.sin(a):.9f}" for a in angle]
+    for i in range(segments):
+        j = (i + 1) % segments
+        lines.append(f"f {i + 1}//{i + 1} {j + 1}//{j + 1} {segments + j + 1}//{j + 1}")
+        lines.append(f"f {i + 1}//{i + 1} {segments + j + 1}//{j + 1} "
+                     f"{segments + i + 1}//{i + 1}")
+    path.write_text("\n".join(lines) + "\n")
+
+
+def test_a_mirror_ring_puts_the_cusp_half_a_radius_from_the_centre(caustics, tmp_path):
+    # Light along +x, 18 degrees down: its projection on the floor reflects off the
+    # vertical wall as in the plane, so the floor shows the plane's nephroid wherever the
+    # reflected rays reach it (tan 18 = 0.32 lies between H / 2R and H / 2.5R: the rays
+    # grazing the near rim reach the cusp). The caustic map's irradiance along the axis,
+    # in discs of radius r = 0.01 R, peaks at 0.51 R (measured); the bound allows a disc
+    # radius before the cusp and three beyond it, where both branches of the cusp still
+    # lie inside the disc.
+    radius, height = 1.0, 0.7
+    write_ring(tmp_path / "ring.obj", radius, height)
+    scene = scene_from_dict({
+        "camera": {"position": [0, 5, 0.1], "look_at": [0, 0, 0], "fov": 30, "width": 4,
+                   "height": 4},
+        "materials": {"mirror": {"specular": 1.0}, "floor": {"diffuse": 0.5}},
+        "shapes": [{"type": "mesh", "file": "ring.obj", "material": "mirror"},
+                   {"type": "rectangle", "material": "floor", "scale": 3,
+                    "rotate": {"axis": "x", "degrees": -90}}],
+        "lights": [{"type": "point", "position": [0, 4, 0], "intensity": 1}],
+    }, path=tmp_path / "ring.toml")
+    elevation = np.radians(18)
+    rng = np.random.default_rng(5)
+    n = 200_000
+    start = np.stack([np.full(n, -2.0),
+                      rng.uniform(height, height + 3 * np.tan(elevation), n),
+                      rng.uniform(-1.05, 1.05, n)], axis=1)
+    direction = np.tile([np.cos(elevation), -np.sin(elevation), 0.0], (n, 1))
+    photons = Photons(start, direction, np.full((n, 3), 1.0 / n))
+    records, _ = caustics.trace_caustic_photons(scene, RayTracer(scene, workers=2), photons,
+                                                rng=rng)
+    caustic_map = PhotonMap.from_records(records)
+    x = np.arange(0.30, 0.70, 0.005) * radius
+    query = np.stack([x, np.zeros_like(x), np.zeros_like(x)], axis=1)
+    up = np.tile([0.0, 1.0, 0.0], (len(x), 1))
+    r = 0.01 * radius
+    # k above the most photons any disc holds, so that every disc has radius r
+    k = 4000
+    assert caustic_map.tree.query_ball_point(query, r, return_length=True).max() < k
+    irradiance = caustics.caustic_radiance(caustic_map, query, up, np.ones((len(x), 3)),
+                                           k=k, max_radius=r)[:, 0]
+    cusp = x[np.argmax(irradiance)]
+    assert radius / 2 - r <= cusp <= radius / 2 + 3 * r, cusp
+    # a cusp, not a gentle swell: the axis at 0.35 R gets a small fraction of it
+    assert irradiance[np.searchsorted(x, 0.35 * radius)] < 0.3 * irradiance.max()
