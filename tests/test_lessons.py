@@ -45,7 +45,8 @@ def figures(notebook):
 
 def test_there_are_lessons():
     names = [path.stem for path in NOTEBOOKS]
-    for expected in ("01_emit", "02_scatter", "03_store", "04_gather"):
+    for expected in ("01_emit", "02_scatter", "03_store", "04_gather", "05_caustics",
+                     "06_render", "07_error_vs_time"):
         assert expected in names
 
 
