@@ -323,8 +323,8 @@ def build_parser():
     converge_parser = commands.add_parser(
         "converge", help="error against run time for every method, as a table and a plot",
         description="Run each method at doubling effort (the global map looked at "
-                    "directly, Jensen's render, fixed-radius and progressive photon "
-                    "mapping, the path tracer) against the scene's closed form or a "
+                    "directly, Jensen's render without and with final gathering, "
+                    "fixed-radius and progressive photon mapping, the path tracer) against the scene's closed form or a "
                     "reference image, print the table as it goes, and write "
                     "OUT/SCENE-converge.csv and OUT/SCENE-converge.png (relative MSE "
                     "against seconds, log-log).")
@@ -337,13 +337,13 @@ def build_parser():
                                  help="the directory to write to (default: ./converge)")
     converge_parser.add_argument("--seconds", type=float, metavar="S",
                                  help="each method's time per seed: its effort doubles "
-                                      "while the next step fits (default: 45)")
+                                      "while the next step fits (default: 40)")
     converge_parser.add_argument("--seeds", type=positive_int, metavar="N",
                                  help="independent runs per setting; 2 or more give bias "
                                       "and variance (default: 2)")
     converge_parser.add_argument("--methods", metavar="LIST",
-                                 help="comma-separated, from photons, jensen, fixed-radius, "
-                                      "ppm, path (default: all)")
+                                 help="comma-separated, from photons, jensen, final-gather, "
+                                      "fixed-radius, ppm, path (default: all)")
     converge_parser.add_argument("--size", type=image_size, metavar="WxH",
                                  help="image size (default: the scene camera's; a "
                                       "reference file is block-averaged to it)")

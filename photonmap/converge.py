@@ -8,8 +8,10 @@ compared with the scene's exact image (:mod:`photonmap.closed_form`) or a refere
 - ``photons``: the global photon map looked at directly (``render`` mode photons), k
   nearest photons, at 2x more photons each time;
 - ``jensen``: Jensen's full render (``render.render`` at the scene's defaults: shadow rays
-  for direct light, the global map for indirect light, final gathering where the render
-  module offers it), at 2x more photons each time;
+  for direct light, the global map looked up directly for indirect light), at 2x more
+  photons each time;
+- ``final-gather``: the same with final gathering (``gather_rays`` = the scene's, else
+  FINAL_GATHER_RAYS, per gather point), at 2x more photons each time;
 - ``fixed-radius``: photon mapping with one fixed radius, the photons of more and more
   passes added up (progressive photon mapping with alpha = 1), at 2x more passes;
 - ``ppm``: stochastic progressive photon mapping (alpha = 2/3), at 2x more passes;
@@ -32,7 +34,7 @@ import csv
 import math
 import os
 import time
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -44,16 +46,18 @@ from .reference import path_trace, sample_passes
 from .render import RenderSettings, render
 from .scene import SceneError
 
-METHODS = ("photons", "jensen", "fixed-radius", "ppm", "path")
+METHODS = ("photons", "jensen", "final-gather", "fixed-radius", "ppm", "path")
 LABELS = {"photons": "global map, looked at directly (k nearest)",
           "jensen": "Jensen's render (shadow rays + global map)",
+          "final-gather": "Jensen's render with final gathering",
           "fixed-radius": "fixed-radius photon mapping (alpha = 1)",
           "ppm": "progressive photon mapping (alpha = 2/3)",
           "path": "path tracer"}
 DATA = Path(__file__).resolve().parent.parent / "tests" / "data"
 REFERENCE_FILES = {"cornell": DATA / "cornell-256.npy"}     # Mitsuba 3, 8192 spp
 FIRST_PHOTONS = 31_250          # the photon counts of photons and jensen: 31,250 x 2^i
-JENSEN_GATHER_RAYS = 32         # final-gathering rays, where the scene does not say
+FINAL_GATHER_RAYS = 16          # final-gathering rays per gather point, where the scene
+                                # does not say
 RELATIVE_OFFSET = 0.01          # the 0.01 of image.relative_mse
 REFERENCE_SEED = 1_000_003      # a reference made here never shares the methods' seeds
 
@@ -75,7 +79,7 @@ class ConvergeSettings:
     """
 
     methods: tuple = METHODS
-    seconds: float = 45.0
+    seconds: float = 40.0
     seeds: int = 2
     width: int = None
     height: int = None
@@ -136,14 +140,14 @@ def measure(method, setting, effort, images, seconds, reference):
 # as the caller asks (the other seeds follow the first seed's steps). The seconds count
 # rendering only, not the time the caller spends between steps.
 
-def photon_count_steps(scene, settings, seed, mode, budget):
-    """render() at 31,250 x 2^i photons, a new render each time."""
+def photon_count_steps(scene, settings, seed, budget, **options):
+    """render() at 31,250 x 2^i photons, a new render each time; ``options`` are
+    RenderSettings fields (mode, gather_rays)."""
     photons, spent, last = FIRST_PHOTONS, 0.0, 0.0
     while budget is None or last == 0.0 or spent + 2.2 * last <= budget:
         render_settings = RenderSettings.for_scene(
-            scene, photons=photons, mode=mode, seed=seed, width=settings.width,
-            height=settings.height, workers=settings.workers,
-            **(final_gathering(scene) if mode == "full" else {}))
+            scene, photons=photons, seed=seed, width=settings.width,
+            height=settings.height, workers=settings.workers, **options)
         start = time.perf_counter()
         result = render(scene, render_settings)
         last = time.perf_counter() - start
@@ -152,12 +156,10 @@ def photon_count_steps(scene, settings, seed, mode, budget):
         photons *= 2
 
 
-def final_gathering(scene):
-    """The jensen method's final gathering, where the render module has it: the scene's
-    own ``gather_rays``, else JENSEN_GATHER_RAYS."""
-    if "gather_rays" not in {f.name for f in fields(RenderSettings)}:
-        return {}
-    return {"gather_rays": scene.render.get("gather_rays", JENSEN_GATHER_RAYS)}
+def final_gather_rays(scene):
+    """The final-gather method's rays per gather point: the scene's own ``gather_rays``
+    if it sets some, else FINAL_GATHER_RAYS."""
+    return scene.render.get("gather_rays") or FINAL_GATHER_RAYS
 
 
 def progressive_steps(scene, settings, seed, alpha, budget):
@@ -203,9 +205,13 @@ def path_steps(scene, settings, seed, budget):
 def method_steps(method, scene, settings, seed, budget):
     """The (setting, effort, image, seconds) steps of one method and seed."""
     if method == "photons":
-        return photon_count_steps(scene, settings, seed, "photons", budget)
+        return photon_count_steps(scene, settings, seed, budget, mode="photons")
     if method == "jensen":
-        return photon_count_steps(scene, settings, seed, "full", budget)
+        return photon_count_steps(scene, settings, seed, budget, mode="full",
+                                  gather_rays=0)
+    if method == "final-gather":
+        return photon_count_steps(scene, settings, seed, budget, mode="full",
+                                  gather_rays=final_gather_rays(scene))
     if method == "fixed-radius":
         return progressive_steps(scene, settings, seed, 1.0, budget)
     if method == "ppm":

@@ -32,11 +32,11 @@ surface straight from a light are left out of the estimate; ``shadow_rays=False`
 all light from the photons, as the 2008 paper does. Emitted light seen by the camera (or
 through mirrors and glass) is added along the eye path. Photons count for a pixel only if
 their surface normal agrees with the visible point's (``gather.DEFAULT_NORMAL_COS``), as
-in the renderer's gather. The first radius R_0 is the one that would hold
-``initial_photons`` photons of the first pass on average over the scene's diffuse area.
+in the renderer's gather. The first radius R_0 is the median distance from the first pass's
+visible points to their ``initial_photons``-th nearest photon, direct ones included
+(:func:`initial_radius`).
 """
 
-import math
 import time
 from dataclasses import dataclass, field, replace
 
@@ -50,7 +50,6 @@ from .reference import (Materials, channel_max, dielectric_bounce, lobe_probabil
 from .optics import reflect
 from .scatter import DEFAULT_MAX_BOUNCES, shoot_photons
 from .sampling import dot
-from .scene import triangle_areas
 from .trace import RayTracer, offset_origin
 
 DEFAULT_ALPHA = 2.0 / 3.0
@@ -70,7 +69,8 @@ class ProgressiveSettings:
     photons : int, photons emitted per pass
     alpha : float in (0, 1], the fraction of new photons kept in the count N
     initial_radius : float or None, R_0 [m]; None: from the first pass (``initial_photons``)
-    initial_photons : float, photons R_0 holds on average, when initial_radius is None
+    initial_photons : float, photons (of all, direct ones included) R_0 holds at the
+        median visible point of the first pass, when initial_radius is None
     shadow_rays : bool, direct light from shadow rays (True) or from the photons (False)
     normal_cos : float, least n_p . n for a photon to count at a visible point
     seed : int, the one seed every random number comes from
@@ -335,15 +335,25 @@ def update_statistics(statistics, points, count, flux, alpha):
 
 # The whole method, pass after pass
 
-def initial_radius(scene, photons_used, initial_photons):
-    """R_0 holding ``initial_photons`` on average: ``sqrt(k A / (pi n))`` for n photons
-    stored over the diffuse area A; 0.01 x the scene's size if there are none."""
-    diffuse = scene.diffuse[scene.triangle_material].max(axis=1) > 0
-    area = float(triangle_areas(scene.triangles[diffuse]).sum())
-    if photons_used == 0 or area == 0:
+def initial_radius(scene, points, photon_position, initial_photons):
+    """R_0: the median, over the first pass's visible points, of the distance to their
+    ``initial_photons``-th nearest photon of that pass (all its photons, direct ones
+    included), at most 0.1 x the scene's size; 0.01 x the scene's size if there are no
+    photons or no visible points.
+
+    One radius for every pixel, as in the paper, but measured where the camera looks:
+    the density of the light on the surfaces the pixels see, not over the whole scene.
+    (Indirect photons alone would be too few where indirect light is faint, and a
+    caustic would start blurred over metres.)
+    """
+    largest = 0.1 * scene.extent
+    if len(photon_position) == 0 or len(points.position) == 0:
         return 0.01 * scene.extent
-    return min(math.sqrt(initial_photons * area / (math.pi * photons_used)),
-               0.1 * scene.extent)
+    k = int(min(max(initial_photons, 1), len(photon_position)))
+    distance, _ = cKDTree(photon_position).query(points.position, k=[k],
+                                                 distance_upper_bound=largest)
+    distance = np.minimum(distance[:, 0], largest)
+    return float(max(np.median(distance), 1e-6 * scene.extent))
 
 
 def progressive_passes(scene, settings, *, tracer=None, timings=None):
@@ -394,13 +404,12 @@ def progressive_passes(scene, settings, *, tracer=None, timings=None):
             records, _ = shoot_photons(scene, tracer, settings.photons, seed=photon_seed,
                                        max_bounces=settings.max_bounces,
                                        workers=settings.workers)
+            if statistics is None:
+                radius = settings.initial_radius or initial_radius(
+                    scene, points, records.position, settings.initial_photons)
+                statistics = PixelStatistics.start(len(pixel), radius)
             if settings.shadow_rays:
                 records = records.select(records.bounces >= 1)
-
-        if statistics is None:
-            radius = settings.initial_radius or initial_radius(scene, len(records),
-                                                               settings.initial_photons)
-            statistics = PixelStatistics.start(len(pixel), radius)
 
         # Photons within each radius, and the radii shrunk
         with timer(timings, "gather (kd-tree)"):
@@ -456,8 +465,9 @@ def render_progressive(scene, settings=None, *, progress=False):
             f"{settings.photons:,} photons ({statistics.photons:,} in all), alpha "
             f"{settings.alpha:.3g}" + (" (fixed radius)" if settings.alpha == 1 else ""),
             f"initial radius: {statistics.initial_radius:.4g} m " + (
-                "(given)" if given else f"(to hold {settings.initial_photons:g} photons of "
-                                        "the first pass on average)"),
+                "(given)" if given else f"(the median distance to the "
+                                        f"{settings.initial_photons:g}th nearest photon "
+                                        "of the first pass)"),
             f"radius after the last pass: median {np.median(statistics.radius):.4g} m, "
             f"smallest {np.min(statistics.radius):.4g} m",
             "direct light: " + ("shadow rays; photons straight from a light left out"
