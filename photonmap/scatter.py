@@ -403,27 +403,6 @@ def shoot_photons(scene, tracer, count, *, seed, max_bounces=DEFAULT_MAX_BOUNCES
         results = [run(work) for work in batches]
     if not results:
         return empty_records(), ScatterStats.total([], max_bounces)
-    stats = ScatterStats.total([r[1] for r in results], max_bounces)
-    parts = [r[0] for r in results]
-    del results
-    return join_records(parts), stats
-
-
-def join_records(parts):
-    """The batches' records one after the other, each batch let go once it is copied.
-
-    The same as ``PhotonRecords.concatenate(parts)``, but ``parts`` is emptied as it goes,
-    so the peak memory is the joined records plus one batch, not twice the records.
-    """
-    total = sum(len(part) for part in parts)
-    joined = PhotonRecords(*(np.empty((total, 3)) for _ in range(4)),
-                           bounces=np.empty(total, np.uint8), path=np.empty(total, np.uint8))
-    start = 0
-    for number in range(len(parts)):
-        part, parts[number] = parts[number], None
-        stop = start + len(part)
-        for name in ("position", "direction", "power", "normal", "bounces", "path"):
-            getattr(joined, name)[start:stop] = getattr(part, name)
-        start = stop
-    return joined
+    records = PhotonRecords.concatenate([r[0] for r in results])
+    return records, ScatterStats.total([r[1] for r in results], max_bounces)
 
