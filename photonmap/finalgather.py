@@ -89,26 +89,35 @@ def precompute_irradiance(photon_map, *, k, max_radius, filter="box",
 def cached_irradiance(cache, position, normal, *, max_radius, normal_cos=DEFAULT_NORMAL_COS):
     """E at (n, 3) points from the nearest precomputed point whose normal agrees.
 
+    Most points are answered by their nearest precomputed point; only those where it fails
+    the normal test (near corners and thin walls) search the ``CACHE_NEIGHBOURS`` nearest.
+
     Returns (n, 3) float64 [W / m^2]; 0 where no precomputed point within ``max_radius``
     has a normal within the normal test.
     """
     result = np.zeros((len(position), 3))
     if len(position) == 0 or len(cache) == 0:
         return result
-    k = min(CACHE_NEIGHBOURS, len(cache))
-    for start in range(0, len(position), QUERY_BATCH):
-        stop = min(start + QUERY_BATCH, len(position))
-        _, index = cache.tree.query(position[start:stop], k=k,
-                                    distance_upper_bound=max_radius, workers=-1)
-        index = index.reshape(stop - start, k)
-        found = index < len(cache)
-        safe = np.where(found, index, 0)
-        agree = found & (np.einsum("bkj,bj->bk", cache.normal[safe],
-                                   normal[start:stop]) >= normal_cos)
-        first = np.argmax(agree, axis=1)                     # the nearest that agrees
-        any_agree = agree[np.arange(stop - start), first]
-        chosen = safe[np.arange(stop - start), first]
-        result[start:stop] = np.where(any_agree[:, None], cache.irradiance[chosen], 0.0)
+    todo = np.arange(len(position))
+    for k in (1, min(CACHE_NEIGHBOURS, len(cache))):
+        missed = []
+        for start in range(0, len(todo), QUERY_BATCH):
+            rows = todo[start:start + QUERY_BATCH]
+            _, index = cache.tree.query(position[rows], k=k,
+                                        distance_upper_bound=max_radius, workers=-1)
+            index = index.reshape(len(rows), k)
+            found = index < len(cache)
+            safe = np.where(found, index, 0)
+            agree = found & (np.einsum("bkj,bj->bk", cache.normal[safe],
+                                       normal[rows]) >= normal_cos)
+            first = np.argmax(agree, axis=1)                 # the nearest that agrees
+            any_agree = agree[np.arange(len(rows)), first]
+            chosen = safe[np.arange(len(rows)), first]
+            result[rows[any_agree]] = cache.irradiance[chosen[any_agree]]
+            missed.append(rows[~any_agree])
+        todo = np.concatenate(missed)
+        if len(todo) == 0 or k >= len(cache):
+            break
     return result
 
 
