@@ -189,9 +189,11 @@ def trace_visible_points(scene, tracer, camera, pixel, materials, *, rng, shadow
                          max_depth=64):
     """Trace one jittered eye ray per pixel to its first diffuse point.
 
-    At every hit the ray picks a bounce by Russian roulette (reference.lobe_probabilities):
-    diffuse makes the visible point (weight beta rho_d / (pi P_d)); a mirror or glass
-    bounce goes on; otherwise the ray is absorbed. Emitted light is added at every hit on
+    At every hit the ray picks diffuse, mirror or glass in proportion to Jensen's
+    probabilities (reference.lobe_probabilities, scaled to add up to 1): diffuse makes
+    the visible point (weight beta rho_d / (pi P_d)), a mirror or glass bounce goes on
+    (weight rho_s / P_s, or rho_t / P_t times 1/eta^2 if refracted). A purely diffuse
+    surface always makes its visible point. Emitted light is added at every hit on
     the way, and with ``shadow_rays`` direct light (reference.next_event_estimate) at
     every point with a diffuse part.
 
@@ -234,8 +236,13 @@ def trace_visible_points(scene, tracer, camera, pixel, materials, *, rng, shadow
                                             take(rho_d, diffuse), rng=rng)
                 direct[take(path, diffuse)] += take(throughput, diffuse) * light
 
-        # Russian roulette: a visible point, a mirror or glass bounce, or absorbed
+        # A visible point, or a mirror or glass bounce: picked in proportion to Jensen's
+        # P_d, P_s, P_t, but never absorbed (a pixel without a visible point would only
+        # add noise)
         p_d, p_s, p_t = lobe_probabilities(throughput, rho_d, rho_s, rho_t)
+        total = p_d + p_s + p_t
+        total = np.where(total > 0.0, total, 1.0)
+        p_d, p_s, p_t = p_d / total, p_s / total, p_t / total
         xi = rng.random(len(path))
         is_diffuse = np.flatnonzero(xi < p_d)
         found.append(VisiblePoints(
