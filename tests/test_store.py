@@ -22,12 +22,20 @@ def store(impl):
     return impl("store")
 
 
-def test_map_holds_the_records_as_float32(store):
+def test_map_holds_what_was_recorded(store):
+    # Packed as the map likes (positions in the tree, unit vectors in a few bytes), but
+    # read back as (n, 3) arrays: positions to float32 precision or better, directions
+    # and normals to within a degree, power to float32 precision.
     records = random_records(1000)
     photon_map = store.PhotonMap.from_records(records)
     assert len(photon_map) == 1000
     assert photon_map.position.shape == (1000, 3)
     assert np.allclose(photon_map.position, records.position, atol=1e-6)
+    for name in ("direction", "normal"):
+        unit = np.asarray(getattr(photon_map, name), dtype=np.float64)
+        assert unit.shape == (1000, 3)
+        cos = np.einsum("ij,ij->i", unit, getattr(records, name)) / np.linalg.norm(unit, axis=1)
+        assert np.all(cos > np.cos(np.radians(1.0)))
     assert np.allclose(photon_map.power, records.power, rtol=1e-6)
     assert np.array_equal(photon_map.bounces, records.bounces)
     assert np.array_equal(photon_map.path, records.path)
