@@ -10,12 +10,14 @@ kept, and the caustics land where geometric optics puts them.
   n R / (2 (n - 1)) = 1.5 R from the centre and the marginal rays cross the axis nearer
   (spherical aberration), so the caustic is brightest on the axis between 1.39 R and
   1.5 R. Measured with the caustic map on screens at several distances.
+- Smooth normals make the ball's caustic round and smooth, not a pattern of facets.
 - A mirror ring of radius R under parallel light in its plane: the nephroid, whose cusp is
   R/2 from the centre (the paraxial focus of a concave mirror of radius R).
 """
 
 import numpy as np
 import pytest
+from scipy import stats
 
 from photonmap.emit import Photons
 from photonmap.render import RenderSettings, render
@@ -167,6 +169,32 @@ def test_a_glass_ball_focuses_between_1_39_and_1_5_radii(caustics):
     assert 1.39 <= focus <= 1.5, dict(zip(distances, on_axis.round()))
     # a real focus: far brighter than the parallel light (1 W/m^2) and than both ends
     assert on_axis.max() > 1000 and on_axis.max() > 2 * max(on_axis[0], on_axis[-1])
+
+
+def test_a_glass_ball_gives_a_round_smooth_caustic(caustics):
+    # Smooth (interpolated) normals: on a screen 1.2 R behind the ball the caustic photons
+    # are spread evenly around the axis (a chi-square over 12 sectors of each ring) and,
+    # within each thin ring of cells, as a Poisson process: cell-count variance / mean
+    # near 1 (its standard error here about 0.2; bound 2). Flat facets break the beam into
+    # beamlets (measured: variance / mean 22 in the innermost ring).
+    scene = ball_and_screen(1.2)
+    rng = np.random.default_rng(13)
+    records, _ = caustics.trace_caustic_photons(
+        scene, RayTracer(scene, workers=2), parallel_photons_onto_the_ball(100_000, rng),
+        rng=rng)
+    x, y = records.position[:, 0], records.position[:, 1]
+    radius = np.hypot(x, y)
+    for low, high in ((0.0, 0.05), (0.05, 0.15), (0.15, 0.3)):
+        ring = (radius >= low) & (radius < high)
+        sectors, _ = np.histogram(np.arctan2(y[ring], x[ring]), bins=12,
+                                  range=(-np.pi, np.pi))
+        assert stats.chisquare(sectors).pvalue > 1e-4, (low, high, sectors)
+    counts, _, _ = np.histogram2d(x, y, bins=60, range=[[-0.3, 0.3], [-0.3, 0.3]])
+    centre = (np.arange(60) + 0.5) / 60 * 0.6 - 0.3
+    cell_radius = np.hypot(*np.meshgrid(centre, centre, indexing="ij"))
+    for low in np.arange(0.08, 0.2, 0.02):
+        cells = counts[(cell_radius >= low) & (cell_radius < low + 0.02)]
+        assert cells.var() / cells.mean() < 2.0, (low, cells.var() / cells.mean())
 
 
 def write_ring(path, radius, height, segments=360):
