@@ -51,13 +51,14 @@ def reference_64():
 
 
 def test_cornell_matches_mitsuba_at_reduced_settings(reference_64):
-    # 64x64, 200k photons, k 100, 16 spp (4 of them gathering). Measured over seeds 1-5:
+    # 64x64, 200k photons, k 100, 16 spp (4 of them looking the global map up directly,
+    # no final gathering, which tests/test_specular.py checks). Measured over seeds 1-5:
     # relative MSE 0.0031-0.0041, channel means 0.984-1.000 of the reference. Bounds:
     # relative MSE 0.0055 and channel means within 2.5%.
     scene = load_scene("cornell")
     result = render(scene, RenderSettings.for_scene(scene, photons=200_000, k=100, spp=16,
-                                                   gather_spp=4, width=64, height=64,
-                                                   seed=11))
+                                                   gather_spp=4, gather_rays=0, width=64,
+                                                   height=64, seed=11))
     assert relative_mse(result.image, reference_64) < 0.0055
     ratio = result.image.reshape(-1, 3).mean(axis=0) / reference_64.reshape(-1, 3).mean(axis=0)
     assert np.all(np.abs(ratio - 1) < 0.025), ratio
@@ -79,7 +80,7 @@ def test_photons_mode_shows_the_whole_map():
     # its image mean agrees with the full render's (measured over seeds 1-5: ratios
     # 0.9999-1.0031; bound 1.5%), and the plan says direct light was left out.
     scene = load_scene("cornell")
-    settings = dict(photons=200_000, k=100, spp=8, width=32, height=32, seed=3)
+    settings = dict(photons=200_000, k=100, spp=8, gather_rays=0, width=32, height=32, seed=3)
     full = render(scene, RenderSettings.for_scene(scene, **settings))
     photons = render(scene, RenderSettings.for_scene(scene, mode="photons", **settings))
     assert photons.image.mean() == pytest.approx(full.image.mean(), rel=0.015)
@@ -101,9 +102,13 @@ def test_same_seed_same_image_whatever_the_workers():
 
 def test_timings_and_plan_are_kept_on_the_result():
     scene = load_scene("cornell")
-    result = render(scene, RenderSettings.for_scene(scene, photons=10_000, spp=1,
-                                                   width=16, height=16))
+    small = dict(photons=10_000, spp=1, width=16, height=16)
+    looked_up = render(scene, RenderSettings.for_scene(scene, gather_rays=0, **small))
     assert {"emit + scatter", "store (kd-tree)", "eye rays",
-            "gather (photon map)"} <= set(result.timings)
-    assert all(seconds >= 0 for seconds in result.timings.values())
-    assert result.photon_stats.emitted == 10_000
+            "gather (photon map)"} <= set(looked_up.timings)
+    assert all(seconds >= 0 for seconds in looked_up.timings.values())
+    assert looked_up.photon_stats.emitted == 10_000
+    # the scene's defaults gather finally, and the plan and the timings say so
+    gathered = render(scene, RenderSettings.for_scene(scene, **small))
+    assert {"precompute irradiance", "final gathering"} <= set(gathered.timings)
+    assert any(line.startswith("final gathering") for line in gathered.plan)
