@@ -322,12 +322,12 @@ def build_parser():
 
     converge_parser = commands.add_parser(
         "converge", help="error against run time for every method, as a table and a plot",
-        description="Run each method at doubling effort (the global map looked at "
+        description="Run each method at growing effort (the global map looked at "
                     "directly, Jensen's render without and with final gathering, "
-                    "fixed-radius and progressive photon mapping, the path tracer) against the scene's closed form or a "
-                    "reference image, print the table as it goes, and write "
-                    "OUT/SCENE-converge.csv and OUT/SCENE-converge.png (relative MSE "
-                    "against seconds, log-log).")
+                    "fixed-radius and progressive photon mapping, the path tracer) "
+                    "against the scene's closed form or a reference image, print the "
+                    "table as it goes, and write OUT/SCENE-converge.csv and "
+                    "OUT/SCENE-converge.png (relative MSE against seconds, log-log).")
     converge_parser.add_argument("scene", help="a scene name or the path of a .toml file")
     converge_parser.add_argument("--reference", metavar="FILE",
                                  help="a .npy reference image (default: the closed form, "
@@ -336,8 +336,8 @@ def build_parser():
     converge_parser.add_argument("--out", metavar="DIR",
                                  help="the directory to write to (default: ./converge)")
     converge_parser.add_argument("--seconds", type=float, metavar="S",
-                                 help="each method's time per seed: its effort doubles "
-                                      "while the next step fits (default: 40)")
+                                 help="each method's time per seed: its effort grows "
+                                      "while the next step fits (default: 45)")
     converge_parser.add_argument("--seeds", type=positive_int, metavar="N",
                                  help="independent runs per setting; 2 or more give bias "
                                       "and variance (default: 2)")

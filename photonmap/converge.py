@@ -1,17 +1,18 @@
 """Error against run time: every method, at growing effort, against the right answer.
 
 Photon mapping trades noise for bias; this module measures the trade instead of asserting
-it. Each method runs at doubling effort until its time budget is spent, and each image is
+it. Each method runs at growing effort until its time budget is spent, and each image is
 compared with the scene's exact image (:mod:`photonmap.closed_form`) or a reference
 (Mitsuba's for ``cornell``, a file given, or one path-traced on the fly):
 
 - ``photons``: the global photon map looked at directly (``render`` mode photons), k
-  nearest photons, at 2x more photons each time;
+  nearest photons, at 4x more photons each time (a render's eye rays and gathers cost
+  the same at any photon count, so doubling would hardly move along the time axis);
 - ``jensen``: Jensen's full render (``render.render`` at the scene's defaults: shadow rays
-  for direct light, the global map looked up directly for indirect light), at 2x more
+  for direct light, the global map looked up directly for indirect light), at 4x more
   photons each time;
 - ``final-gather``: the same with final gathering (``gather_rays`` = the scene's, else
-  FINAL_GATHER_RAYS, per gather point), at 2x more photons each time;
+  FINAL_GATHER_RAYS, per gather point), at 4x more photons each time;
 - ``fixed-radius``: photon mapping with one fixed radius, the photons of more and more
   passes added up (progressive photon mapping with alpha = 1), at 2x more passes;
 - ``ppm``: stochastic progressive photon mapping (alpha = 2/3), at 2x more passes;
@@ -55,7 +56,9 @@ LABELS = {"photons": "global map, looked at directly (k nearest)",
           "path": "path tracer"}
 DATA = Path(__file__).resolve().parent.parent / "tests" / "data"
 REFERENCE_FILES = {"cornell": DATA / "cornell-256.npy"}     # Mitsuba 3, 8192 spp
-FIRST_PHOTONS = 31_250          # the photon counts of photons and jensen: 31,250 x 2^i
+REFERENCE_NOISE = {"cornell": 4e-5}     # its own relative MSE (tests/data/README.md)
+FIRST_PHOTONS = 31_250          # the photon counts of the render methods: 31,250 x 4^i
+PHOTON_STEP = 4
 FINAL_GATHER_RAYS = 16          # final-gathering rays per gather point, where the scene
                                 # does not say
 RELATIVE_OFFSET = 0.01          # the 0.01 of image.relative_mse
@@ -69,7 +72,7 @@ class ConvergeSettings:
     Attributes
     ----------
     methods : tuple of str, from METHODS
-    seconds : float, each method's budget per seed: its effort doubles while the next
+    seconds : float, each method's budget per seed: its effort grows while the next
         step is expected to fit
     seeds : int, independent runs of each setting (2 or more for bias and variance)
     width, height : int or None, the image size (None: the scene camera's)
@@ -79,7 +82,7 @@ class ConvergeSettings:
     """
 
     methods: tuple = METHODS
-    seconds: float = 40.0
+    seconds: float = 45.0
     seeds: int = 2
     width: int = None
     height: int = None
@@ -135,25 +138,36 @@ def measure(method, setting, effort, images, seconds, reference):
 
 # Each method at growing effort
 #
-# Each yields (setting, effort, image, seconds) at doubling effort. With a ``budget`` [s]
-# it stops once the next step is not expected to fit; with None it goes on for as long
-# as the caller asks (the other seeds follow the first seed's steps). The seconds count
-# rendering only, not the time the caller spends between steps.
+# Each yields (setting, effort, image, seconds) at growing effort (2x or 4x). With a
+# ``budget`` [s] it stops once the next step is not expected to fit; with None it goes on
+# for as long as the caller asks (the other seeds follow the first seed's steps). The
+# seconds count rendering only, not the time the caller spends between steps.
 
 def photon_count_steps(scene, settings, seed, budget, **options):
-    """render() at 31,250 x 2^i photons, a new render each time; ``options`` are
-    RenderSettings fields (mode, gather_rays)."""
-    photons, spent, last = FIRST_PHOTONS, 0.0, 0.0
-    while budget is None or last == 0.0 or spent + 2.2 * last <= budget:
+    """render() at 31,250 x 4^i photons, a new render each time; ``options`` are
+    RenderSettings fields (mode, gather_rays).
+
+    A render's time is a fixed part (eye rays, shadow rays, gathers) plus a part in
+    proportion to the photons, t = a + b N, so the next step is expected to take
+    ``t_last + 4 (t_last - t_before)``; after the first step, 1.5 times the first (at
+    31,250 photons the fixed part is most of it).
+    """
+    photons, spent, times = FIRST_PHOTONS, 0.0, []
+    while True:
+        if budget is not None and times:
+            expected = (1.5 * times[-1] if len(times) == 1
+                        else times[-1] + PHOTON_STEP * max(times[-1] - times[-2], 0.0))
+            if spent + expected > budget:
+                return
         render_settings = RenderSettings.for_scene(
             scene, photons=photons, seed=seed, width=settings.width,
             height=settings.height, workers=settings.workers, **options)
         start = time.perf_counter()
         result = render(scene, render_settings)
-        last = time.perf_counter() - start
-        spent += last
-        yield f"photons={photons}", photons, result.image, last
-        photons *= 2
+        times.append(time.perf_counter() - start)
+        spent += times[-1]
+        yield f"photons={photons}", photons, result.image, times[-1]
+        photons *= PHOTON_STEP
 
 
 def final_gather_rays(scene):
@@ -185,7 +199,8 @@ def progressive_steps(scene, settings, seed, alpha, budget):
 
 
 def path_steps(scene, settings, seed, budget):
-    """One path-tracing run, read after 1, 2, 4, ... samples per pixel."""
+    """One path-tracing run, read after 1, 2, 4, ... samples per pixel (from the first
+    power of two >= workers: that many samples are traced at once)."""
     height, width, _ = image_shape(scene, settings)
     total = np.zeros((width * height, 3))
     rendering = 0.0
@@ -195,7 +210,7 @@ def path_steps(scene, settings, seed, budget):
         total += sample.radiance
         rendering += time.perf_counter() - resumed
         spp = sample.number + 1
-        if spp & (spp - 1) == 0:
+        if spp & (spp - 1) == 0 and spp >= settings.workers:
             yield f"spp={spp}", spp, (total / spp).reshape(height, width, 3), rendering
             if budget is not None and 2.0 * rendering > budget:
                 return
@@ -285,7 +300,10 @@ def find_reference(scene, settings, reference_file=None, out=None, say=print):
         return Reference(exact, "closed form (photonmap.closed_form)", 0.0)
     known = REFERENCE_FILES.get(scene.name)
     if known is not None and known.exists():
-        return Reference(load_reference_file(known, height, width), f"file {known}", 0.0)
+        noise = REFERENCE_NOISE.get(scene.name, 0.0)
+        if (height, width) != (scene.camera.height, scene.camera.width):
+            noise = 0.0                      # block means: less noise, not measured
+        return Reference(load_reference_file(known, height, width), f"file {known}", noise)
     say(f"reference: path tracing {scene.name} at {settings.reference_spp} spp ...")
     result = path_trace(scene, settings.reference_spp, seed=REFERENCE_SEED, width=width,
                         height=height, workers=settings.workers)
@@ -398,33 +416,42 @@ def read_csv(path):
 
 
 def plot(path, scene, measurements, reference, settings):
-    """Relative MSE against seconds, log-log, one line per method, and a 1/t guide."""
+    """Two log-log panels against seconds, one line per method: relative MSE (with a 1/t
+    guide through the path tracer's first point) and, where seeds allow, bias squared."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    figure, axes = plt.subplots(figsize=(7.0, 4.6), dpi=100)
+    figure, (error_axes, bias_axes) = plt.subplots(1, 2, figsize=(11.0, 4.4), dpi=90)
+    colours = dict(zip(METHODS, plt.rcParams["axes.prop_cycle"].by_key()["color"]))
     for method in METHODS:
         rows = [row for row in measurements if row.method == method]
-        if rows:
-            axes.loglog([row.seconds for row in rows], [row.relative_mse for row in rows],
-                        "o-", markersize=4, label=LABELS[method])
+        if not rows:
+            continue
+        style = dict(color=colours[method], marker="o", markersize=4, label=LABELS[method])
+        error_axes.loglog([r.seconds for r in rows], [r.relative_mse for r in rows], **style)
+        biased = [r for r in rows if r.bias2 > 0]          # NaN (one seed) and 0 left out
+        if biased:
+            bias_axes.loglog([r.seconds for r in biased], [r.bias2 for r in biased], **style)
     path_rows = [row for row in measurements if row.method == "path"]
     if path_rows:
         first = path_rows[0]
         t = np.array([first.seconds, max(row.seconds for row in measurements)])
-        axes.loglog(t, first.relative_mse * first.seconds / t, "k:", linewidth=1,
-                    label="1/t")
-    if reference.noise > 0:
-        axes.axhline(reference.noise, color="grey", linewidth=0.8, linestyle="--",
-                     label="the reference's own noise")
-    axes.set_xlabel("seconds (wall, one run)")
-    axes.set_ylabel("relative MSE")
-    axes.set_title(f"{scene.name}: error against run time ({settings.seeds} seed(s), "
-                   f"{os.cpu_count()} CPUs)", fontsize=10)
-    axes.grid(True, which="both", linewidth=0.3)
-    axes.legend(fontsize=8)
+        error_axes.loglog(t, first.relative_mse * first.seconds / t, "k:", linewidth=1,
+                          label="1/t")
+    for axes in (error_axes, bias_axes):
+        if reference.noise > 0:
+            axes.axhline(reference.noise, color="grey", linewidth=0.8, linestyle="--",
+                         label="the reference's own noise")
+        axes.set_xlabel("seconds (wall, one run)")
+        axes.grid(True, which="both", linewidth=0.3)
+    error_axes.set_ylabel("relative MSE")
+    error_axes.set_title(f"{scene.name}: relative MSE against run time", fontsize=10)
+    bias_axes.set_ylabel("bias squared (relative)")
+    bias_axes.set_title(f"the part no seed removes ({settings.seeds} seeds; "
+                        f"{os.cpu_count()} CPUs)", fontsize=10)
+    error_axes.legend(fontsize=7.5)
     figure.tight_layout()
     figure.savefig(path)
     plt.close(figure)

@@ -37,6 +37,7 @@ visible points to their ``initial_photons``-th nearest photon, direct ones inclu
 (:func:`initial_radius`).
 """
 
+import os
 import time
 from dataclasses import dataclass, field, replace
 
@@ -91,7 +92,7 @@ class ProgressiveSettings:
     seed: int = 1
     width: int = None
     height: int = None
-    workers: int = 2
+    workers: int = field(default_factory=lambda: os.cpu_count() or 1)
     max_bounces: int = DEFAULT_MAX_BOUNCES
     max_depth: int = 64
 
@@ -216,7 +217,8 @@ def trace_visible_points(scene, tracer, camera, pixel, materials, *, rng, shadow
         keep = np.flatnonzero(hits.hit)
         position, material = take(hits.position, keep), take(hits.material, keep)
         shading, geometric = take(hits.shading_normal, keep), take(hits.geometric_normal, keep)
-        direction, path, throughput = take(direction, keep), take(path, keep), take(throughput, keep)
+        direction, path = take(direction, keep), take(path, keep)
+        throughput = take(throughput, keep)
 
         # Emitted light, seen by the camera or through mirrors and glass
         entering = dot(direction, geometric) < 0.0

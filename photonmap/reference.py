@@ -27,8 +27,9 @@ pixel filter, as the Mitsuba reference in ``tests/data/`` uses):
   P_x = max(rho_x * beta) / max(beta) for the path throughput beta (scaled down if they
   add up to more than 1): diffuse, mirror, dielectric or absorbed, and a surviving path's
   throughput is multiplied by rho_x / P_x. The expected value is unchanged, so the
-  estimate stays unbiased; the largest channel of beta stays where it was, so no path
-  grows brighter as it goes. A path ends when it is absorbed or leaves the scene; a depth
+  estimate stays unbiased; the largest channel of beta stays where it was (unless the
+  probabilities had to be scaled down, or a refraction scaled the radiance), so paths do
+  not grow brighter as they go. A path ends when it is absorbed or leaves the scene; a depth
   cap (:data:`MAX_DEPTH`) is only a safety net, and the paths it cuts are counted.
 
 Where this departs from a textbook path tracer: diffuse surfaces are two-sided (as in
