@@ -4,8 +4,8 @@ Prints, with the machine it ran on: photons per second through emit + scatter, t
 kd-tree build time, bytes per photon (arrays and tree), the seconds of each render pass
 at 256x256, and the relative MSE against the Mitsuba reference.
 
-    python benchmarks/pipeline.py                 # 1M photons, the scene's other defaults
-    python benchmarks/pipeline.py --photons 4000000 --spp 16
+    python benchmarks/pipeline.py                 # pass 1 with 1M photons; the render at the defaults
+    python benchmarks/pipeline.py --render-photons 1000000 --gather-rays 0   # the direct look-up
 """
 
 import argparse
@@ -42,6 +42,10 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--photons", type=int, default=1_000_000)
     parser.add_argument("--spp", type=int, default=None)
+    parser.add_argument("--render-photons", type=int, default=None,
+                        help="photons for the full render (default: the scene's)")
+    parser.add_argument("--gather-rays", type=int, default=None,
+                        help="final-gathering rays (default: the scene's; 0: direct look-up)")
     parser.add_argument("--workers", type=int, default=os.cpu_count())
     arguments = parser.parse_args()
     scene = load_scene("cornell")
@@ -65,13 +69,15 @@ def main():
           f"photon: {arrays:.0f} arrays + {tree:.0f} tree = {total:.0f}")
 
     # Both passes, as the command line runs them
-    settings = RenderSettings.for_scene(scene, photons=arguments.photons, spp=arguments.spp,
+    settings = RenderSettings.for_scene(scene, photons=arguments.render_photons,
+                                        spp=arguments.spp, gather_rays=arguments.gather_rays,
                                         workers=arguments.workers)
     start = time.perf_counter()
     result = render(scene, settings)
     wall = time.perf_counter() - start
-    print(f"render 256x256, {result.settings.spp} spp ({result.settings.gather_spp} "
-          f"gathering), k {result.settings.k}:")
+    print(f"render 256x256, {result.settings.photons:,} photons, {result.settings.spp} spp "
+          f"({result.settings.gather_spp} gathering, {result.settings.gather_rays} gather "
+          f"rays), k {result.settings.k}:")
     for name, value in result.timings.items():
         print(f"  {name:<32}{value:8.2f} s")
     print(f"  {'total (wall)':<32}{wall:8.2f} s")
