@@ -169,3 +169,12 @@ def normalize(v):
 def dot(a, b):
     """Row-wise dot product of two (n, 3) arrays."""
     return np.einsum("ij,ij->i", a, b)
+
+
+def channel_max(colour):
+    """The largest of the three channels of each row of ``colour`` (n, 3).
+
+    Written out as two ``np.maximum`` calls: NumPy's ``max(axis=1)`` over a short inner
+    axis is several times slower on the hot paths.
+    """
+    return np.maximum(np.maximum(colour[:, 0], colour[:, 1]), colour[:, 2])

@@ -47,7 +47,7 @@ import numpy as np
 
 from .emit import Photons, emit_from_light, photon_counts
 from .optics import dielectric_interface, facing, mirror_direction
-from .sampling import dot, sample_cosine_hemisphere, to_world
+from .sampling import channel_max, dot, sample_cosine_hemisphere, to_world
 
 DIRECT, CAUSTIC, INDIRECT = 0, 1, 2        # path types of a stored photon
 PATH_NAMES = {DIRECT: "direct (L D)", CAUSTIC: "caustic (L S+ D)",
@@ -155,11 +155,11 @@ def roulette_probabilities(power, diffuse, specular, transmission):
     -------
     p_d, p_s, p_t : (n,) float64 with p_d + p_s + p_t <= 1
     """
-    peak = power.max(axis=1)
+    peak = channel_max(power)
     safe_peak = np.where(peak > 0.0, peak, 1.0)
-    p_d = (diffuse * power).max(axis=1) / safe_peak
-    p_s = (specular * power).max(axis=1) / safe_peak
-    p_t = (transmission * power).max(axis=1) / safe_peak
+    p_d = channel_max(diffuse * power) / safe_peak
+    p_s = channel_max(specular * power) / safe_peak
+    p_t = channel_max(transmission * power) / safe_peak
     return p_d, p_s, p_t
 
 
@@ -244,7 +244,7 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
 
         # Store at every hit on a surface with a diffuse part, before the roulette
         rho_d, rho_s, rho_t = diffuse[material], specular[material], transmission[material]
-        stored = rho_d.max(axis=1) > 0.0
+        stored = channel_max(rho_d) > 0.0
         if caustic_only:
             stored &= path == CAUSTIC
         records.append(PhotonRecords(hits.position[stored], direction[stored], power[stored],
