@@ -59,7 +59,7 @@ def main():
     print(f"cornell 256x256 against {reference.source}, one seed; targets: relative MSE "
           f"{', '.join(f'{t:g}' for t in TARGETS)}\n")
     header = f"{'method':<14}" + "".join(f"{'to ' + format(t, 'g'):>12}" for t in TARGETS)
-    header += f"{'best':>12}{'at':>18}"
+    header += f"{'best':>12}{'at':>26}"
     rows = []
     for method in arguments.methods.split(","):
         steps, settings_at = [], []
@@ -70,7 +70,7 @@ def main():
                 error = relative_mse(image, reference.image)
                 steps.append((seconds, error))
                 settings_at.append(setting)
-                print(f"  {method:<14}{setting:<16}{seconds:8.1f} s  relative MSE "
+                print(f"  {method:<14}{setting:<24}{seconds:8.1f} s  relative MSE "
                       f"{error:.4g}", flush=True)
                 if error <= min(TARGETS) or seconds > arguments.most:
                     break
@@ -86,7 +86,7 @@ def main():
     for method, times, best, setting in rows:
         cells = "".join(f"{t:12.1f}" if t is not None else f"{'not reached':>12}"
                         for t in times)
-        print(f"{method:<14}{cells}{best:12.4g}{setting:>18}")
+        print(f"{method:<14}{cells}{best:12.4g}{setting:>26}")
     print()
     for method, *_ in rows:
         print(f"  {method}: {LABELS[method]}")

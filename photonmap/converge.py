@@ -8,11 +8,12 @@ compared with the scene's exact image (:mod:`photonmap.closed_form`) or a refere
 - ``photons``: the global photon map looked at directly (``render`` mode photons), k
   nearest photons, at 4x more photons each time (a render's eye rays and gathers cost
   the same at any photon count, so doubling would hardly move along the time axis);
-- ``jensen``: Jensen's full render (``render.render`` at the scene's defaults: shadow rays
-  for direct light, the global map looked up directly for indirect light), at 4x more
-  photons each time;
-- ``final-gather``: the same with final gathering (``gather_rays`` = the scene's, else
-  FINAL_GATHER_RAYS, per gather point), at 4x more photons each time;
+- ``jensen``: Jensen's full render (``render.render`` at the scene's other defaults:
+  shadow rays for direct light, caustics from the caustic map where there are mirrors or
+  glass) with the global map looked up directly for indirect light, at 4x more photons
+  each time;
+- ``final-gather``: the same with final gathering for indirect light, at 4x more photons
+  and 2x more gather rays (from 8) each time;
 - ``fixed-radius``: photon mapping with one fixed radius, the photons of more and more
   passes added up (progressive photon mapping with alpha = 1), at 2x more passes;
 - ``ppm``: stochastic progressive photon mapping (alpha = 2/3), at 2x more passes;
@@ -49,7 +50,7 @@ from .scene import SceneError
 
 METHODS = ("photons", "jensen", "final-gather", "fixed-radius", "ppm", "path")
 LABELS = {"photons": "global map, looked at directly (k nearest)",
-          "jensen": "Jensen's render (shadow rays + global map)",
+          "jensen": "Jensen's render, global map looked up directly",
           "final-gather": "Jensen's render with final gathering",
           "fixed-radius": "fixed-radius photon mapping (alpha = 1)",
           "ppm": "progressive photon mapping (alpha = 2/3)",
@@ -59,8 +60,7 @@ REFERENCE_FILES = {"cornell": DATA / "cornell-256.npy"}     # Mitsuba 3, 8192 sp
 REFERENCE_NOISE = {"cornell": 4e-5}     # its own relative MSE (tests/data/README.md)
 FIRST_PHOTONS = 31_250          # the photon counts of the render methods: 31,250 x 4^i
 PHOTON_STEP = 4
-FINAL_GATHER_RAYS = 16          # final-gathering rays per gather point, where the scene
-                                # does not say
+FIRST_GATHER_RAYS = 8           # final gathering's rays per gather point: 8 x 2^i
 RELATIVE_OFFSET = 0.01          # the 0.01 of image.relative_mse
 REFERENCE_SEED = 1_000_003      # a reference made here never shares the methods' seeds
 
@@ -143,37 +143,31 @@ def measure(method, setting, effort, images, seconds, reference):
 # for as long as the caller asks (the other seeds follow the first seed's steps). The
 # seconds count rendering only, not the time the caller spends between steps.
 
-def photon_count_steps(scene, settings, seed, budget, **options):
-    """render() at 31,250 x 4^i photons, a new render each time; ``options`` are
-    RenderSettings fields (mode, gather_rays).
+def render_steps(scene, settings, seed, budget, mode, gather_rays=0):
+    """render() at 31,250 x 4^i photons (and, with final gathering, 8 x 2^i gather rays),
+    a new render each time, the scene's other defaults kept.
 
-    A render's time is a fixed part (eye rays, shadow rays, gathers) plus a part in
-    proportion to the photons, t = a + b N, so the next step is expected to take
-    ``t_last + 4 (t_last - t_before)``; after the first step, 1.5 times the first (at
-    31,250 photons the fixed part is most of it).
+    The next step is expected to take ``t_last * max(t_last / t_before, 1)`` (twice the
+    first after the first): a render's eye rays, shadow rays and gathers cost the same at
+    any photon count, so the time grows slowly at first.
     """
-    photons, spent, times = FIRST_PHOTONS, 0.0, []
+    photons, rays, spent, times = FIRST_PHOTONS, gather_rays, 0.0, []
     while True:
         if budget is not None and times:
-            expected = (1.5 * times[-1] if len(times) == 1
-                        else times[-1] + PHOTON_STEP * max(times[-1] - times[-2], 0.0))
-            if spent + expected > budget:
+            growth = 2.0 if len(times) == 1 else max(times[-1] / times[-2], 1.0)
+            if spent + growth * times[-1] > budget:
                 return
         render_settings = RenderSettings.for_scene(
-            scene, photons=photons, seed=seed, width=settings.width,
-            height=settings.height, workers=settings.workers, **options)
+            scene, photons=photons, mode=mode, gather_rays=rays, seed=seed,
+            width=settings.width, height=settings.height, workers=settings.workers)
         start = time.perf_counter()
         result = render(scene, render_settings)
         times.append(time.perf_counter() - start)
         spent += times[-1]
-        yield f"photons={photons}", photons, result.image, times[-1]
+        setting = f"photons={photons}" + (f",rays={rays}" if rays else "")
+        yield setting, photons, result.image, times[-1]
         photons *= PHOTON_STEP
-
-
-def final_gather_rays(scene):
-    """The final-gather method's rays per gather point: the scene's own ``gather_rays``
-    if it sets some, else FINAL_GATHER_RAYS."""
-    return scene.render.get("gather_rays") or FINAL_GATHER_RAYS
+        rays *= 2
 
 
 def progressive_steps(scene, settings, seed, alpha, budget):
@@ -220,13 +214,11 @@ def path_steps(scene, settings, seed, budget):
 def method_steps(method, scene, settings, seed, budget):
     """The (setting, effort, image, seconds) steps of one method and seed."""
     if method == "photons":
-        return photon_count_steps(scene, settings, seed, budget, mode="photons")
+        return render_steps(scene, settings, seed, budget, "photons")
     if method == "jensen":
-        return photon_count_steps(scene, settings, seed, budget, mode="full",
-                                  gather_rays=0)
+        return render_steps(scene, settings, seed, budget, "full")
     if method == "final-gather":
-        return photon_count_steps(scene, settings, seed, budget, mode="full",
-                                  gather_rays=final_gather_rays(scene))
+        return render_steps(scene, settings, seed, budget, "full", FIRST_GATHER_RAYS)
     if method == "fixed-radius":
         return progressive_steps(scene, settings, seed, 1.0, budget)
     if method == "ppm":
@@ -376,14 +368,14 @@ def converge(scene, settings=None, *, reference_file=None, out=None, say=print):
 
 
 def table_header():
-    return (f"{'method':<14}{'setting':<18}{'seconds':>9}{'RMSE':>11}{'rel. MSE':>11}"
+    return (f"{'method':<14}{'setting':<24}{'seconds':>9}{'RMSE':>11}{'rel. MSE':>11}"
             f"{'bias^2':>11}{'variance':>11}")
 
 
 def table_row(row):
     def number(value):
         return f"{'-':>11}" if math.isnan(value) else f"{value:11.3g}"
-    return (f"{row.method:<14}{row.setting:<18}{row.seconds:9.2f}{number(row.rmse)}"
+    return (f"{row.method:<14}{row.setting:<24}{row.seconds:9.2f}{number(row.rmse)}"
             f"{number(row.relative_mse)}{number(row.bias2)}{number(row.variance)}")
 
 
