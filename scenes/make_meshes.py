@@ -5,8 +5,8 @@
 - ``meshes/caustic-ring.obj``: a metal ring, a thin-walled open cylinder of radius 0.5 m,
   height 0.35 m and wall 5 mm, a mirror inside and dull metal outside (the coffee cup of
   the cardioid);
-- ``meshes/pepper-shaker.obj``: a glass pepper shaker, walls 18 cm thick around a cavity
-  of radius 12 cm and an 8 cm glass bottom, with a mirror cap; its ``.mtl`` gives the glass (``illum 7``, ``Ni 1.5``) and
+- ``meshes/pepper-shaker.obj``: a glass pepper shaker, walls 24 cm thick around a cavity
+  of radius 6 cm and an 8 cm glass bottom, with a mirror cap; its ``.mtl`` gives the glass (``illum 7``, ``Ni 1.5``) and
   the mirror (``illum 3``, ``Ks``).
 
 Every piece is a surface of revolution about the y axis, written with its vertex normals
@@ -100,7 +100,10 @@ def caustic_ring():
 
 
 def pepper_shaker():
-    outer, inner, height, bottom = 0.3, 0.12, 0.8, 0.08
+    # Walls 24 cm thick around a 6 cm cavity: the rays that miss the cavity cross solid
+    # glass and focus just behind the shaker; those through the cavity spread into a fan
+    # whose edges (the rays that graze the cavity) are bright lines in the shadow.
+    outer, inner, height, bottom = 0.3, 0.06, 0.8, 0.08
     cap_radius, cap_height = 0.305, 0.16
     glass = [cylinder_wall(outer, 0.0, height, outward=True),
              cylinder_wall(inner, bottom, height, outward=False),
