@@ -55,7 +55,7 @@ import numpy as np
 
 from .image import check_finite
 from .optics import fresnel_dielectric, radiance_scale, reflect, refract
-from .sampling import cosine_directions, dot, sample_triangle_barycentric
+from .sampling import channel_max, cosine_directions, dot, sample_triangle_barycentric
 from .scene import AreaLight
 from .trace import RayTracer, offset_origin
 
@@ -252,11 +252,6 @@ def dielectric_bounce(direction, normal, entering, ior, *, rng):
 def take(array, index):
     """The rows ``index`` of ``array``: ``array[index]``, several times faster."""
     return np.take(array, index, axis=0)
-
-
-def channel_max(colour):
-    """The largest of the three channels of (n, 3) colours, (n,)."""
-    return np.maximum(np.maximum(colour[:, 0], colour[:, 1]), colour[:, 2])
 
 
 # The path tracer, one path per pixel

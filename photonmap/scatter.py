@@ -154,13 +154,18 @@ def roulette_probabilities(power, diffuse, specular, transmission):
     Returns
     -------
     p_d, p_s, p_t : (n,) float64 with p_d + p_s + p_t <= 1
+
+    Where the channels' maxima fall in different channels (rho_d = (1, 0, 0) and
+    rho_s = (0, 1, 0) under white power give 1 + 1), the three are scaled down together
+    to add up to 1; the survivors' Phi * rho / P stays unbiased with the scaled P.
     """
     peak = channel_max(power)
     safe_peak = np.where(peak > 0.0, peak, 1.0)
     p_d = channel_max(diffuse * power) / safe_peak
     p_s = channel_max(specular * power) / safe_peak
     p_t = channel_max(transmission * power) / safe_peak
-    return p_d, p_s, p_t
+    total = np.maximum(p_d + p_s + p_t, 1.0)
+    return p_d / total, p_s / total, p_t / total
 
 
 def survivor_power(power, reflectance, probability):

@@ -151,3 +151,28 @@ def test_same_seed_same_photons_whatever_the_workers(scatter):
     two, _ = scatter.shoot_photons(scene, tracer, 150_000, seed=5, workers=2)
     assert np.array_equal(one.position, two.position)
     assert np.array_equal(one.power, two.power)
+
+
+def test_roulette_stays_a_probability_when_channels_disagree(scatter):
+    # rho_d = (0.9, 0, 0) and rho_s = (0, 0.9, 0) under white power: max(rho_d Phi)/max(Phi)
+    # and max(rho_s Phi)/max(Phi) are 0.9 each, 1.8 together. Scaled to add up to 1, each
+    # outcome has probability 1/2, and a survivor carries Phi rho / (1/2), so the expected
+    # power leaving is rho Phi in every channel: (0.9, 0.9, 0) of the arriving power.
+    scene = scene_from_dict({
+        "camera": {"position": [0, 3, 0], "look_at": [0, 0, 0], "up": [0, 0, 1], "fov": 30,
+                   "width": 4, "height": 4},
+        "materials": {"odd": {"diffuse": [0.9, 0, 0], "specular": [0, 0.9, 0]}},
+        "shapes": [{"type": "rectangle", "material": "odd", "scale": 100,
+                    "rotate": {"axis": "x", "degrees": -90}}],
+        "lights": [{"type": "point", "position": [0, 1, 0], "intensity": 1}],
+    })
+    p_d, p_s, p_t = scatter.roulette_probabilities(np.ones((1, 3)), np.array([[0.9, 0, 0]]),
+                                                   np.array([[0, 0.9, 0]]), np.zeros((1, 3)))
+    assert p_d[0] + p_s[0] + p_t[0] <= 1.0 + 1e-12
+    n = 40_000
+    tracer = RayTracer(scene, workers=1)
+    _, stats_ = scatter.trace_photons(scene, tracer, scatter_photons_down(scene, n),
+                                      rng=np.random.default_rng(22), max_bounces=1)
+    observed = [stats_.diffuse, stats_.specular, stats_.refracted + stats_.absorbed]
+    assert stats.chisquare(observed[:2], [n / 2, n / 2]).pvalue > 1e-4
+    assert observed[2] == 0
