@@ -33,10 +33,9 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def existing_step(step):
-    """photonmap/STEP.py, or a skip naming the module not yet written."""
+    """photonmap/STEP.py; every step handed out must have its module."""
     path = ROOT / "photonmap" / f"{step}.py"
-    if not path.exists():
-        pytest.skip(f"photonmap/{step}.py does not exist yet")
+    assert path.exists(), f"photonmap/{step}.py is missing"
     return path
 
 
@@ -177,8 +176,7 @@ def run_step_tests(step, implementation, junit, extra=()):
 @pytest.mark.parametrize("step", assignment.STEPS)
 def test_skeleton_fails_and_reference_passes_the_steps_tests(step, tmp_path):
     existing_step(step)
-    if not (ROOT / "tests" / f"test_{step}.py").exists():
-        pytest.skip(f"tests/test_{step}.py does not exist yet")
+    assert (ROOT / "tests" / f"test_{step}.py").exists(), f"tests/test_{step}.py is missing"
     path, _ = skeleton(step, tmp_path)
 
     # The skeleton: failures, each one the NotImplementedError of this step
