@@ -5,12 +5,12 @@
 Against Mitsuba 3's 8192-spp reference (tests/data/cornell-256.npy, its own relative
 MSE about 4e-5), at 256x256, one seed. Each method runs at growing effort, as
 ``python -m photonmap converge`` runs it (photonmap/converge.py), until its relative MSE
-is below the last target or a step took longer than ``--most`` seconds. The time to a
-target is interpolated log-log between the last step above it and the first below it
-(for photons, jensen and final-gather each step is a separate render; for the
-progressive methods and the path tracer, one run read after 1, 2, 4, ... passes or
-samples). The machine is shared with other work when it runs on a busy box: the
-figures are then pessimistic.
+is below the last target, a step took longer than ``--most`` seconds or a render used
+``--most-photons`` photons (8M: a few GB of memory). The time to a target is
+interpolated log-log between the last step above it and the first below it (for
+photons, jensen and final-gather each step is a separate render; for the progressive
+methods and the path tracer, one run read after 1, 2, 4, ... passes or samples). On a
+machine shared with other work the figures are pessimistic.
 """
 
 import argparse
@@ -33,15 +33,16 @@ TARGETS = (0.01, 0.003)
 
 
 def time_to(target, steps):
-    """Seconds at which relative MSE crosses ``target``, log-log between the bracketing
-    steps [(seconds, error), ...]; None if it never does."""
+    """The cell for the seconds at which relative MSE crosses ``target``: log-log
+    between the bracketing steps [(seconds, error), ...]; "<= t" if the first step is
+    already below it, "not reached" if no step is."""
     for (t0, e0), (t1, e1) in zip([(math.nan, math.inf)] + steps, steps):
         if e1 <= target:
-            if not math.isfinite(e0) or e0 == e1:
-                return t1
+            if not math.isfinite(e0):
+                return f"<= {t1:.1f}"
             fraction = (math.log(target) - math.log(e0)) / (math.log(e1) - math.log(e0))
-            return math.exp(math.log(t0) + fraction * (math.log(t1) - math.log(t0)))
-    return None
+            return f"{math.exp(math.log(t0) + fraction * (math.log(t1) - math.log(t0))):.1f}"
+    return "not reached"
 
 
 def main():
@@ -49,6 +50,9 @@ def main():
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--most", type=float, default=240.0,
                         help="stop a method after a step longer than this [s]")
+    parser.add_argument("--most-photons", type=int, default=8_000_000,
+                        help="stop photons, jensen and final-gather after this many "
+                             "photons (memory grows with them)")
     parser.add_argument("--methods", default=",".join(METHODS))
     arguments = parser.parse_args()
 
@@ -66,13 +70,15 @@ def main():
         start = time.perf_counter()
         run = method_steps(method, scene, settings, 1, None)
         try:
-            for setting, _, image, seconds in run:
+            for setting, effort, image, seconds in run:
                 error = relative_mse(image, reference.image)
                 steps.append((seconds, error))
                 settings_at.append(setting)
                 print(f"  {method:<14}{setting:<24}{seconds:8.1f} s  relative MSE "
                       f"{error:.4g}", flush=True)
                 if error <= min(TARGETS) or seconds > arguments.most:
+                    break
+                if setting.startswith("photons=") and effort >= arguments.most_photons:
                     break
         finally:
             run.close()
@@ -84,8 +90,7 @@ def main():
     print("\nseconds to reach each relative MSE (one run, wall time):")
     print(header)
     for method, times, best, setting in rows:
-        cells = "".join(f"{t:12.1f}" if t is not None else f"{'not reached':>12}"
-                        for t in times)
+        cells = "".join(f"{t:>12}" for t in times)
         print(f"{method:<14}{cells}{best:12.4g}{setting:>26}")
     print()
     for method, *_ in rows:

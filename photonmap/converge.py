@@ -176,12 +176,10 @@ def progressive_steps(scene, settings, seed, alpha, budget):
                               seed=seed, width=settings.width, height=settings.height,
                               workers=settings.workers)
     shape = image_shape(scene, settings)
-    rendering, last_pass = 0.0, 0.0
+    rendering = 0.0
     resumed = time.perf_counter()
     for statistics in progressive_passes(scene, run):
-        now = time.perf_counter()
-        last_pass = now - resumed
-        rendering += last_pass
+        rendering += time.perf_counter() - resumed
         passes = statistics.passes
         if passes & (passes - 1) == 0:                          # a power of two
             yield (f"passes={passes}", passes, statistics.radiance().reshape(shape),
@@ -292,9 +290,8 @@ def find_reference(scene, settings, reference_file=None, out=None, say=print):
         return Reference(exact, "closed form (photonmap.closed_form)", 0.0)
     known = REFERENCE_FILES.get(scene.name)
     if known is not None and known.exists():
-        noise = REFERENCE_NOISE.get(scene.name, 0.0)
-        if (height, width) != (scene.camera.height, scene.camera.width):
-            noise = 0.0                      # block means: less noise, not measured
+        # A block mean of f x f pixels has about 1/f^2 of their noise
+        noise = REFERENCE_NOISE.get(scene.name, 0.0) * (height / scene.camera.height) ** 2
         return Reference(load_reference_file(known, height, width), f"file {known}", noise)
     say(f"reference: path tracing {scene.name} at {settings.reference_spp} spp ...")
     result = path_trace(scene, settings.reference_spp, seed=REFERENCE_SEED, width=width,

@@ -196,7 +196,8 @@ def trace_visible_points(scene, tracer, camera, pixel, materials, *, rng, shadow
     (weight rho_s / P_s, or rho_t / P_t times 1/eta^2 if refracted). A purely diffuse
     surface always makes its visible point. Emitted light is added at every hit on
     the way, and with ``shadow_rays`` direct light (reference.next_event_estimate) at
-    every point with a diffuse part.
+    every point with a diffuse part. A ray still between mirrors after ``max_depth``
+    bounces makes no visible point.
 
     Returns
     -------
@@ -246,11 +247,10 @@ def trace_visible_points(scene, tracer, camera, pixel, materials, *, rng, shadow
         total = np.where(total > 0.0, total, 1.0)
         p_d, p_s, p_t = p_d / total, p_s / total, p_t / total
         xi = rng.random(len(path))
-        is_diffuse = np.flatnonzero(xi < p_d)
+        visible = np.flatnonzero(xi < p_d)
         found.append(VisiblePoints(
-            take(path, is_diffuse), take(position, is_diffuse), take(normal, is_diffuse),
-            take(throughput, is_diffuse) * take(rho_d, is_diffuse)
-            / (np.pi * p_d[is_diffuse, None])))
+            take(path, visible), take(position, visible), take(normal, visible),
+            take(throughput, visible) * take(rho_d, visible) / (np.pi * p_d[visible, None])))
         is_mirror = (xi >= p_d) & (xi < p_d + p_s)
         is_dielectric = (xi >= p_d + p_s) & (xi < p_d + p_s + p_t)
         new_direction = np.zeros_like(direction)
