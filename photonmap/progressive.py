@@ -46,11 +46,11 @@ from scipy.spatial import cKDTree
 
 from .gather import DEFAULT_NORMAL_COS
 from .image import check_finite
-from .reference import (Materials, channel_max, dielectric_bounce, lobe_probabilities,
-                        next_event_estimate, take)
 from .optics import reflect
+from .reference import (Materials, dielectric_bounce, lobe_probabilities,
+                        next_event_estimate, take)
+from .sampling import channel_max, dot
 from .scatter import DEFAULT_MAX_BOUNCES, shoot_photons
-from .sampling import dot
 from .trace import RayTracer, offset_origin
 
 DEFAULT_ALPHA = 2.0 / 3.0

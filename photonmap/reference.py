@@ -247,7 +247,7 @@ def dielectric_bounce(direction, normal, entering, ior, *, rng):
     return new_direction, np.where(reflects, 1.0, radiance_scale(eta))
 
 
-# Small array helpers (NumPy's fancy indexing and max(axis=1) are slow on (n, 3) rows)
+# NumPy's fancy indexing is slow on (n, 3) rows
 
 def take(array, index):
     """The rows ``index`` of ``array``: ``array[index]``, several times faster."""
