@@ -142,7 +142,7 @@ def test_same_seed_same_image_whatever_the_workers():
     one = path_trace(scene, 3, seed=2, width=16, height=16, workers=1)
     two = path_trace(scene, 3, seed=2, width=16, height=16, workers=2)
     np.testing.assert_array_equal(one.image, two.image)
-    # The first samples of a longer run are the samples of a shorter one
+    # Another seed, or more samples, give another image
     longer = path_trace(scene, 6, seed=2, width=16, height=16, workers=2)
     other = path_trace(scene, 3, seed=3, width=16, height=16, workers=2)
     assert not np.array_equal(one.image, other.image)
@@ -150,6 +150,7 @@ def test_same_seed_same_image_whatever_the_workers():
 
 
 def test_prefix_of_a_longer_run():
+    # The first samples of a longer run are exactly the samples of a shorter one
     from photonmap.reference import sample_passes
 
     scene = load_scene("plane-square")
