@@ -47,10 +47,9 @@ from scipy.spatial import cKDTree
 from .gather import DEFAULT_NORMAL_COS
 from .image import check_finite
 from .optics import reflect
-from .reference import (Materials, dielectric_bounce, lobe_probabilities,
-                        next_event_estimate, take)
+from .reference import Materials, dielectric_bounce, next_event_estimate, take
 from .sampling import channel_max, dot
-from .scatter import DEFAULT_MAX_BOUNCES, shoot_photons
+from .scatter import DEFAULT_MAX_BOUNCES, roulette_probabilities, shoot_photons
 from .trace import RayTracer, offset_origin
 
 DEFAULT_ALPHA = 2.0 / 3.0
@@ -191,7 +190,7 @@ def trace_visible_points(scene, tracer, camera, pixel, materials, *, rng, shadow
     """Trace one jittered eye ray per pixel to its first diffuse point.
 
     At every hit the ray picks diffuse, mirror or glass in proportion to Jensen's
-    probabilities (reference.lobe_probabilities, scaled to add up to 1): diffuse makes
+    probabilities (scatter.roulette_probabilities, Jensen's P_d, P_s, P_t on the throughput): diffuse makes
     the visible point (weight beta rho_d / (pi P_d)), a mirror or glass bounce goes on
     (weight rho_s / P_s, or rho_t / P_t times 1/eta^2 if refracted). A purely diffuse
     surface always makes its visible point. Emitted light is added at every hit on
@@ -242,7 +241,7 @@ def trace_visible_points(scene, tracer, camera, pixel, materials, *, rng, shadow
         # A visible point, or a mirror or glass bounce: picked in proportion to Jensen's
         # P_d, P_s, P_t, but never absorbed (a pixel without a visible point would only
         # add noise)
-        p_d, p_s, p_t = lobe_probabilities(throughput, rho_d, rho_s, rho_t)
+        p_d, p_s, p_t = roulette_probabilities(throughput, rho_d, rho_s, rho_t)
         total = p_d + p_s + p_t
         total = np.where(total > 0.0, total, 1.0)
         p_d, p_s, p_t = p_d / total, p_s / total, p_t / total

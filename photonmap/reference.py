@@ -56,6 +56,7 @@ import numpy as np
 from .image import check_finite
 from .optics import fresnel_dielectric, radiance_scale, reflect, refract
 from .sampling import channel_max, cosine_directions, dot, sample_triangle_barycentric
+from .scatter import roulette_probabilities
 from .scene import AreaLight
 from .trace import RayTracer, offset_origin
 
@@ -192,28 +193,8 @@ def points_on_area_light(light, n, *, rng):
     return position, take(light.normal, triangle), np.full(n, 1.0 / light.area)
 
 
-# Russian roulette: diffuse, mirror, dielectric or absorbed
-
-def lobe_probabilities(throughput, rho_d, rho_s, rho_t):
-    """Jensen's P_d, P_s, P_t = max(rho_x * beta) / max(beta), scaled to add up to <= 1.
-
-    Parameters
-    ----------
-    throughput : (n, 3) float64, the path throughput beta
-    rho_d, rho_s, rho_t : (n, 3) float64
-
-    Returns
-    -------
-    p_d, p_s, p_t : (n,) float64
-    """
-    peak = channel_max(throughput)
-    safe_peak = np.where(peak > 0.0, peak, 1.0)
-    p_d = channel_max(rho_d * throughput) / safe_peak
-    p_s = channel_max(rho_s * throughput) / safe_peak
-    p_t = channel_max(rho_t * throughput) / safe_peak
-    total = np.maximum(p_d + p_s + p_t, 1.0)
-    return p_d / total, p_s / total, p_t / total
-
+# Russian roulette: diffuse, mirror, dielectric or absorbed, with the photon pass's
+# probabilities (scatter.roulette_probabilities) on the path throughput instead of power
 
 def diffuse_bounce(normal, geometric, *, rng):
     """Cosine-weighted directions about the shading normal, mirrored back above the
@@ -313,7 +294,7 @@ def trace_paths(scene, tracer, camera, pixel, materials, *, rng, max_depth=MAX_D
             radiance[take(path, diffuse)] += take(throughput, diffuse) * direct
 
         # Russian roulette: diffuse, mirror, dielectric or absorbed
-        p_d, p_s, p_t = lobe_probabilities(throughput, rho_d, rho_s, rho_t)
+        p_d, p_s, p_t = roulette_probabilities(throughput, rho_d, rho_s, rho_t)
         xi = rng.random(len(path))
         is_diffuse = xi < p_d
         is_mirror = (xi >= p_d) & (xi < p_d + p_s)
