@@ -47,8 +47,8 @@ from scipy.spatial import cKDTree
 from .gather import DEFAULT_NORMAL_COS
 from .image import check_finite
 from .optics import reflect
-from .reference import Materials, dielectric_bounce, next_event_estimate, take
-from .sampling import channel_max, dot
+from .reference import Materials, add_direct_light, dielectric_bounce, take
+from .sampling import dot
 from .scatter import DEFAULT_MAX_BOUNCES, roulette_probabilities, shoot_photons
 from .trace import RayTracer, offset_origin
 
@@ -231,12 +231,8 @@ def trace_visible_points(scene, tracer, camera, pixel, materials, *, rng, shadow
         rho_s = take(materials.specular, material)
         rho_t = take(materials.transmission, material)
         if shadow_rays:
-            diffuse = np.flatnonzero(channel_max(rho_d) > 0.0)
-            if len(diffuse):
-                light = next_event_estimate(scene, tracer, take(position, diffuse),
-                                            take(normal, diffuse), take(geometric, diffuse),
-                                            take(rho_d, diffuse), rng=rng)
-                direct[take(path, diffuse)] += take(throughput, diffuse) * light
+            add_direct_light(scene, tracer, direct, path, throughput, position, normal,
+                             geometric, rho_d, rng=rng)
 
         # A visible point, or a mirror or glass bounce: picked in proportion to Jensen's
         # P_d, P_s, P_t, but never absorbed (a pixel without a visible point would only

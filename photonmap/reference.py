@@ -193,6 +193,21 @@ def points_on_area_light(light, n, *, rng):
     return position, take(light.normal, triangle), np.full(n, 1.0 / light.area)
 
 
+def add_direct_light(scene, tracer, radiance, path, throughput, position, normal, geometric,
+                     rho_d, *, rng):
+    """Next-event estimation at the diffuse ones of n path vertices, added in place.
+
+    ``radiance`` (pixels, 3) gains ``throughput * L_direct`` at the rows ``path`` (n,) of the
+    vertices whose rho_d (n, 3) is not black; the other arrays are the vertices' (n, 3).
+    """
+    diffuse = np.flatnonzero(channel_max(rho_d) > 0.0)
+    if len(diffuse) == 0:
+        return
+    direct = next_event_estimate(scene, tracer, take(position, diffuse), take(normal, diffuse),
+                                 take(geometric, diffuse), take(rho_d, diffuse), rng=rng)
+    radiance[take(path, diffuse)] += take(throughput, diffuse) * direct
+
+
 # Russian roulette: diffuse, mirror, dielectric or absorbed, with the photon pass's
 # probabilities (scatter.roulette_probabilities) on the path throughput instead of power
 
@@ -286,12 +301,8 @@ def trace_paths(scene, tracer, camera, pixel, materials, *, rng, max_depth=MAX_D
         rho_d = take(materials.diffuse, material)
         rho_s = take(materials.specular, material)
         rho_t = take(materials.transmission, material)
-        diffuse = np.flatnonzero(channel_max(rho_d) > 0.0)
-        if len(diffuse):
-            direct = next_event_estimate(scene, tracer, take(position, diffuse),
-                                         take(normal, diffuse), take(geometric, diffuse),
-                                         take(rho_d, diffuse), rng=rng)
-            radiance[take(path, diffuse)] += take(throughput, diffuse) * direct
+        add_direct_light(scene, tracer, radiance, path, throughput, position, normal,
+                         geometric, rho_d, rng=rng)
 
         # Russian roulette: diffuse, mirror, dielectric or absorbed
         p_d, p_s, p_t = roulette_probabilities(throughput, rho_d, rho_s, rho_t)
