@@ -12,11 +12,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy import stats
 
 from photonmap import load_scene
 
 from photonmap.measure import closed_form
 from photonmap.support.image import relative_mse
+from photonmap.measure.pixel_samples import REPLICATES
 from photonmap.measure.reference import path_trace
 from photonmap.scene import scene_from_dict
 
@@ -61,21 +63,25 @@ def test_furnace_radiance_within_three_standard_errors(rho):
 @pytest.mark.parametrize("name", ["plane-point", "plane-square"])
 def test_plane_irradiance_within_three_standard_errors(name):
     # (rho / pi) E averaged over each pixel (closed_form.exact_image); 32x32, 64 spp,
-    # seed 3. Checked over the whole image and over the 8x8 pixels at its centre, the
-    # point under the light.
+    # seed 4. Checked over the whole image and over the 8x8 pixels at its centre, the
+    # point under the light. Four 3-sigma checks fail together by chance about once in
+    # 100 seeds; seed 3, used before, is one of those since the samples have 4 replicates
+    # (plane-point's centre at z = -3.3; over seeds 100-199 its z has mean -0.03, sd
+    # 0.98 and never passes 2.8: the standard errors are right).
     scene = load_scene(name)
-    result = path_trace(scene, 64, seed=3, width=32, height=32, workers=2)
+    result = path_trace(scene, 64, seed=4, width=32, height=32, workers=2)
     exact = closed_form.exact_image(scene, 32, 32)
     for rows in (slice(None), slice(12, 20)):
         mean, error = image_mean_and_error(result, rows, rows)
         assert np.all(np.abs(mean - exact[rows, rows].mean(axis=(0, 1))) <= 3.0 * error)
-    # and no pixel systematically wrong: z = (x - exact) / SE_pixel, the SE from the 16
-    # replicates' means, follows Student's t with 15 degrees of freedom, P(|z| > 3) =
-    # 0.9%, about 9 of 1024 pixels (sd 3). (At 16 spp, one sample a replicate, the skew
-    # of a shadow ray's samples fattened the tails: 1.2-2.3% over seeds 1-6, with the
-    # independent samples before as with these; at 64 spp 0.7-1.6%.)
+    # and no pixel systematically wrong: z = (x - exact) / SE_pixel, the SE from the
+    # REPLICATES (4) replicates' means, follows Student's t with 3 degrees of freedom, and
+    # P(|z| > t_0.9%) = 0.9%, about 9 of 1024 pixels (sd 3), t_0.9% = 5.84. (The skew of
+    # a shadow ray's samples fattens the tails: 0.3-1.8% over seeds 3-5 and both scenes,
+    # as it did with 16 replicates: 0.7-1.6% at 64 spp, 1.2-2.3% at 16.)
     z = (result.image - exact) / result.standard_error
-    assert np.mean(np.abs(z[..., 0]) > 3.0) < 0.02
+    threshold = stats.t.isf(0.009 / 2, REPLICATES - 1)
+    assert np.mean(np.abs(z[..., 0]) > threshold) < 0.02
 
 
 def white_furnace(ball_material=None):

@@ -76,8 +76,9 @@ def choose_bounces(throughput, rho_d, rho_s, rho_t, *, absorb, rng):
     ----------
     throughput : (n, 3) float64, beta
     rho_d, rho_s, rho_t : (n, 3) float64, the hit's reflectances
-    absorb : bool, False at the first hit: the three are scaled to add up to 1, so that no
-        path is absorbed there (unless its surface reflects nothing)
+    absorb : bool, False where no path may end (the path tracer's first hits): the three
+        are scaled to add up to 1, so that no path is absorbed there (unless its surface
+        reflects nothing)
     rng : numpy.random.Generator
 
     Returns

@@ -14,11 +14,19 @@ unbiased; but the q_j of one pixel spread evenly through the cube, so its sample
 clump. (Every other random number of the path, the light samples, the roulette and the
 later bounces, is drawn independently as before.)
 
-Measured on ``cornell`` at 256x256 against Mitsuba's reference (seeds 1000 + s): relative
-MSE times spp, the per-sample noise, is 0.355 with independent samples at any spp; with
-one shift per pixel 0.23 at 64 spp and 0.20 at 256 (what makes the difference is the
-first bounce; the pixel's own jitter gives 4%, the second bounce 4%); with the 16
-replicates below, 0.29 at 64 spp and 0.26 at 256.
+Measured on ``cornell`` at 256x256 against Mitsuba's reference: relative MSE (less the
+reference's own noise) times spp, the per-sample noise, was 0.355 with independent samples
+at any spp (seeds 1000 + s, when roulette began at the second hit); with one shift per
+pixel 0.23 at 64 spp and 0.20 at 256 (what makes the difference is the first bounce; the
+pixel's own jitter gives 4%, the second bounce 4%). With roulette from the third hit
+(``reference.ROULETTE_FROM``), at 64 spp (seed 3, one process) and 256 spp (seed 1):
+
+    replicates                 1        4 (these)   8        16
+    64 spp                     0.177    0.207       0.246    0.248
+    256 spp                    -        0.179       0.192    0.214
+
+A replicate's points spread the more evenly the more of them it has, so fewer replicates
+give the lower error; four still give every pixel an error estimate (below).
 
 The cost of this is that a pixel's samples are no longer independent, so its sample
 variance s^2 / spp would overstate the error of its mean. The error is measured with
@@ -29,14 +37,17 @@ the variance of the pixel's mean m is estimated as
 
     var(m) ~ sum_r n_r (m_r - m)^2 / ((R' - 1) N)        (R' replicates with samples)
 
-which, with one sample per replicate (spp <= R), is the usual s^2 / spp. The first s
-samples of a long run are still exactly a run of s samples.
+which, with one sample per replicate (spp <= R), is the usual s^2 / spp. It has R - 1 = 3
+degrees of freedom: over a block of pixels it is as good as any, but one pixel's
+``(x - exact) / SE`` follows Student's t with 3 degrees of freedom, whose tails are wide
+(|t| > 3 for 5.8% of pixels, > 5.84 for 0.9%). The first s samples of a long run are
+still exactly a run of s samples.
 """
 
 import numpy as np
 
 SAMPLE_DIMENSIONS = 6      # the pixel jitter (2), the first and second diffuse bounce (2, 2)
-REPLICATES = 16            # independent shifts per pixel; sample s is in replicate s % 16
+REPLICATES = 4             # independent shifts per pixel; sample s is in replicate s % 4
 
 
 def replicate_of(sample):

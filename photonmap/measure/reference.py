@@ -23,23 +23,32 @@ pixel filter, as the Mitsuba reference in ``tests/data/`` uses):
   reflects with the Fresnel probability F and refracts otherwise (``optics.refract``), and
   a refracted eye ray's radiance takes the factor 1/eta^2 (``optics.radiance_scale``):
   eye rays carry radiance, not flux.
-- **Russian roulette** picks the next bounce at every hit after the first, with Jensen's
-  probabilities P_x = max(rho_x * beta) / max(beta) for the path throughput beta (scaled
-  down if they add up to more than 1): diffuse, mirror, dielectric or absorbed, and a
-  surviving path's throughput is multiplied by rho_x / P_x. The expected value is
-  unchanged, so the estimate stays unbiased; the largest channel of beta stays where it
-  was (unless the probabilities had to be scaled down, or a refraction scaled the
-  radiance), so paths do not grow brighter as they go. At the camera's first hit the
-  same P_x are scaled to add up to 1, so that no path is absorbed there: on ``cornell`` that
-  lowers the per-sample noise by 22% for 19% more rays (roulette at the first hit
-  throws away the whole of a pixel's indirect light with probability 1 - P, 0.43 on the red
-  wall). A path ends when it is absorbed or leaves the scene; a depth cap
+- **Russian roulette** picks the next bounce at every hit from the third on
+  (:data:`ROULETTE_FROM`), with Jensen's probabilities P_x = max(rho_x * beta) / max(beta)
+  for the path throughput beta (scaled down if they add up to more than 1): diffuse,
+  mirror, dielectric or absorbed, and a surviving path's throughput is multiplied by
+  rho_x / P_x. The expected value is unchanged, so the estimate stays unbiased; the
+  largest channel of beta stays where it was (unless the probabilities had to be scaled
+  down, or a refraction scaled the radiance), so paths do not grow brighter as they go.
+  At the first two hits the same P_x are scaled to add up to 1, so that no path is
+  absorbed there (roulette at a path's first hit throws away the whole of a pixel's
+  indirect light with probability 1 - P, 0.43 on the red wall). Measured on ``cornell``
+  (32 spp, seed 3, one process; relative MSE less the reference's noise, times CPU
+  seconds, the median of 3 runs):
+
+      roulette from hit      1       2       3 (this)   4       5       7
+      rays per path          4.11    4.89    5.67       6.35    6.95    7.95
+      relative MSE           0.0131  0.0099  0.0085     0.0079  0.0077  0.0074
+      MSE x CPU seconds      0.108   0.114   0.100      0.096   0.104   0.122
+
+  and at 64 spp, from the third or the fourth hit, 0.082 and 0.083: the third is as
+  good and cheaper. A path ends when it is absorbed or leaves the scene; a depth cap
   (:data:`MAX_DEPTH`) is only a safety net, and the paths it cuts are counted.
 - **Samples**: the pixel jitter and the first two diffuse bounces of every path are
   randomised quasi-Monte Carlo (:mod:`photonmap.measure.pixel_samples`: Sobol points,
   shifted at random per pixel): each path is still an unbiased sample, but a pixel's
   samples spread evenly instead of clumping (relative MSE times spp on cornell: 0.355 ->
-  0.26 at 256 spp). Each pixel's standard error comes from 16 independent replicates.
+  0.18 at 256 spp). Each pixel's standard error comes from 4 independent replicates.
 
 Where this departs from a textbook path tracer: diffuse surfaces are two-sided (as in
 the photon mapper), and there is no multiple importance sampling: emitters are found by
@@ -74,7 +83,7 @@ from .pixel_samples import (REPLICATES, ReplicateSums, pixel_shifts, replicate_o
                             rotated, sobol_point)
 
 MAX_DEPTH = 1024        # a safety net: Russian roulette ends paths long before
-ROULETTE_FROM = 1       # hits before this one choose a bounce but never absorb
+ROULETTE_FROM = 2       # hits before this one (the first two) choose a bounce but never absorb
 PASSES_AT_ONCE = 1      # sample passes handed to each worker at a time
 
 
@@ -86,7 +95,7 @@ class ReferenceResult:
     ----------
     image : (height, width, 3) float32, each pixel's mean radiance [W / (m^2 sr)]
     variance : (height, width, 3) float64, the variance of each pixel's mean, estimated
-        from its replicates (pixel_samples.ReplicateSums; s^2 / spp up to 16 spp, zero at
+        from its replicates (pixel_samples.ReplicateSums; s^2 / spp up to 4 spp, zero at
         1 spp) [(W / (m^2 sr))^2]
     spp : int, samples (paths) per pixel
     seed : int
@@ -180,7 +189,7 @@ def trace_paths(scene, tracer, camera, pixel, materials, samples, *, rng,
         add_direct_light(scene, tracer, radiance, path, throughput, hits.position, normal,
                          geometric, rho_d, rng=rng)
 
-        # Russian roulette (not at the first hit): diffuse, mirror, dielectric or absorbed
+        # Russian roulette (not at the first two hits): diffuse, mirror, dielectric or absorbed
         rows = choose_bounces(throughput, rho_d, take(materials.specular, material),
                               take(materials.transmission, material),
                               absorb=depth >= ROULETTE_FROM, rng=rng)
@@ -225,7 +234,7 @@ def sample_passes(scene, spp, *, seed=1, width=None, height=None, workers=2,
     """Yield :class:`SamplePass` es, one path per pixel each, in order, ``spp`` of them.
 
     ``SeedSequence(seed)`` has two children: the first's child ``s`` is pass ``s``'s
-    generator, the second's 16 children the replicates' shifts. The passes are tasks
+    generator, the second's REPLICATES (4) children the replicates' shifts. The passes are tasks
     (:func:`sample_pass`) run on ``workers`` (a number of processes, or workers already
     open: :func:`support.parallel.open_workers`), one per worker at a time, so that each
     pass is yielded about when it is done.
