@@ -2,8 +2,9 @@
 
 Prints, with the machine and its load:
 
-1. start-up: a first set of local processes (the forkserver starts and imports
-   photonmap), a later one, spawned processes for comparison, a Dask LocalCluster;
+1. start-up: local processes forked from this one (as the command line's are), a first
+   set from the forkserver (which starts and imports photonmap), a later one, spawned
+   processes for comparison, a Dask LocalCluster;
 2. the per-chunk overhead of a task that does nothing (serialization, scheduling, the
    round trip), for local processes and for Dask, and the cost of a result's bytes;
 3. the shipping of a pass's shared data (128 MB, a map of 2M photons) to the workers;
@@ -43,7 +44,8 @@ import scipy
 from photonmap import load_scene
 from photonmap.support.memory import keep_freed_memory
 from photonmap.support.parallel import InThisProcess, PassContext, WorkerScene
-from photonmap.support.processes import LocalProcesses
+from photonmap.support.processes import LocalProcesses, start_method
+from photonmap.support.trace import RayTracer
 
 
 def machine():
@@ -95,9 +97,14 @@ def first_chunk_seconds(open_workers, scene):
 
 def start_up(scene):
     print(f"\n1. start-up, 2 workers ({load()})")
+    method = start_method()
     seconds, workers = first_chunk_seconds(lambda: LocalProcesses(2), scene)
     workers.close()
-    print(f"  local processes, first (forkserver starts):  {seconds:6.2f} s")
+    print(f"  local processes, {method} (no ray tracer built here yet): {seconds:6.2f} s")
+    RayTracer(scene)             # from now on this process has run Embree: no more fork
+    seconds, workers = first_chunk_seconds(lambda: LocalProcesses(2), scene)
+    workers.close()
+    print(f"  local processes, first {start_method()} (it starts):  {seconds:6.2f} s")
     seconds, workers = first_chunk_seconds(lambda: LocalProcesses(2), scene)
     workers.close()
     print(f"  local processes, later:                      {seconds:6.2f} s")

@@ -256,6 +256,39 @@ def test_render_command_same_npy_on_1_and_2_workers(tmp_path, capsys):
     assert np.array_equal(one, two) and one.mean() > 0
 
 
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="fork is used on Linux only")
+def test_a_fresh_process_forks_its_workers_until_embree_or_a_thread_runs(tmp_path, capsys):
+    # What python -m photonmap does: its workers are forked at once, before any ray
+    # tracer is built; a process that has built one, or runs another thread, starts them
+    # from the forkserver (a child would lose Embree's threads, or find a lock held)
+    check = subprocess.run([sys.executable, "-c", (
+        "import threading\n"
+        "from photonmap import load_scene\n"
+        "from photonmap.support import processes\n"
+        "from photonmap.support.trace import RayTracer\n"
+        "fresh = processes.start_method()\n"
+        "waiting = threading.Event()\n"
+        "thread = threading.Thread(target=waiting.wait)\n"
+        "thread.start()\n"
+        "threaded = processes.start_method()\n"
+        "waiting.set()\n"
+        "thread.join()\n"
+        "RayTracer(load_scene('cornell'))\n"
+        "print(fresh, threaded, processes.start_method())\n")],
+        capture_output=True, text=True, timeout=120)
+    assert check.stdout.split() == ["fork", "forkserver", "forkserver"], check.stderr
+    # and forked workers render what one worker does, bit for bit
+    out = tmp_path / "forked.png"
+    command = subprocess.run([sys.executable, "-m", "photonmap", "render", "cornell",
+                              "--photons", "20000", "--spp", "2", "--size", "80x64",
+                              "--seed", "5", "--out", str(out), "--no-progress",
+                              "--workers", "2"], capture_output=True, text=True, timeout=300)
+    assert command.returncode == 0, command.stderr
+    assert "2 local processes" in command.stdout
+    assert np.array_equal(np.load(out.with_suffix(".npy")),
+                          render_command(tmp_path, "--workers", "1"))
+
+
 def reference_command(tmp_path, *workers):
     out = tmp_path / f"reference{'-'.join(workers)}.png"
     assert main(["reference", "cornell", "--spp", "3", "--size", "24x16", "--seed", "6",

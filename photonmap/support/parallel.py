@@ -20,8 +20,9 @@ open (one set of workers serves every pass of a render):
 
 - ``1``, :class:`InThisProcess`: one chunk after another, in this process;
 - ``N``, :class:`processes.LocalProcesses`: N processes of this machine
-  (``concurrent.futures.ProcessPoolExecutor``), started from a forkserver that has
-  imported photonmap (``support/processes.py``);
+  (``concurrent.futures.ProcessPoolExecutor``), forked from this process before it runs
+  Embree, or started from a forkserver that has imported photonmap
+  (``support/processes.py``);
 - :class:`cluster.DaskWorkers`: the workers of a ``dask.distributed`` cluster
   (``pip install photonmap[cluster]``), through the same ``concurrent.futures``
   interface.

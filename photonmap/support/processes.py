@@ -1,12 +1,16 @@
 """Local processes: the chunks of a pass on N processes of this machine.
 
 The workers that ``--workers N`` opens (:func:`parallel.open_workers`), through the
-standard library's ``concurrent.futures.ProcessPoolExecutor``. They start from a
-*forkserver* that has imported photonmap and never run Embree (forking a process whose
-Embree threads are running is unsafe), or are spawned where there is no forkserver. The
-scene and a pass's shared data go to them by file, in a temporary folder: each worker
-reads the scene once (and builds its Embree scene from it on first use) and the shared
-data once per pass; a chunk goes out and its result comes back per task.
+standard library's ``concurrent.futures.ProcessPoolExecutor``. Where this process has
+one thread and has not run Embree yet (the command line opens its workers first thing)
+and the platform allows it (Linux), they are *forked* from it, all at once as they are
+opened: they have photonmap imported already and are ready in a twentieth of a second.
+Otherwise they start from a *forkserver* that has imported photonmap and never run
+Embree (forking a process whose Embree threads are running is unsafe), which takes a
+second or two, or are spawned where there is no forkserver. The scene and a pass's
+shared data go to them by file, in a temporary folder: each worker reads the scene once
+(and builds its Embree scene from it on first use) and the shared data once per pass; a
+chunk goes out and its result comes back per task.
 """
 
 import functools
@@ -15,6 +19,7 @@ import multiprocessing
 import os
 import pickle
 import shutil
+import sys
 import tempfile
 import threading
 import weakref
@@ -23,6 +28,7 @@ from concurrent.futures.process import BrokenProcessPool
 
 from .memory import keep_freed_memory
 from .parallel import WorkerScene, Workers, WorkersError, in_chunk_order, run_chunk
+from .trace import RayTracer
 
 # What the forkserver imports once, so that a new worker process starts in milliseconds
 PRELOAD = ("photonmap.render", "photonmap.measure.reference",
@@ -70,7 +76,12 @@ def read_shared_file(path):
 
 
 def start_method():
-    """forkserver where the platform has it (Linux, macOS), else spawn (Windows)."""
+    """fork on Linux while this process has one thread and has built no ray tracer (no
+    Embree or other threads for a child to lose, or locks they hold); else forkserver
+    where the platform has it (Linux, macOS), else spawn (Windows)."""
+    if (sys.platform.startswith("linux") and RayTracer.built == 0
+            and threading.active_count() == 1):
+        return "fork"
     return "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() \
         else "spawn"
 
@@ -100,6 +111,11 @@ class LocalProcesses(Workers):
         self._remove_folder = weakref.finalize(self, shutil.rmtree, self.folder, True)
         self.numbers = itertools.count()
         self.started, self.warm_up = False, None
+        if method.get_start_method() == "fork":
+            # Forked now, from this thread, before anything here runs Embree
+            self.warm_up = Future()
+            self.start_all()
+            self.start()
 
     def write(self, kind, value):
         path = os.path.join(self.folder, f"{kind}-{next(self.numbers)}.pickle")

@@ -94,7 +94,10 @@ class RayTracer:
         depend on it.
     """
 
+    built = 0     # ray tracers built in this process (support/processes.py forks before)
+
     def __init__(self, scene, workers=2):
+        RayTracer.built += 1
         self.scene = scene
         self.workers = max(1, int(workers))
         self.epsilon = ray_epsilon(scene)
