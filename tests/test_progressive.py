@@ -20,11 +20,46 @@ from photonmap.measure import closed_form
 from photonmap.measure.progressive import (PixelStatistics, ProgressiveSettings,
                                            progressive_passes, render_progressive,
                                            update_statistics)
-from photonmap.measure.visible_points import SLAB, PixelPass, VisiblePoints, gather_photons
+from photonmap.measure.pixel_samples import sobol_point, sobol_point_2d
+from photonmap.measure.visible_points import (SLAB, PixelPass, VisiblePoints, gather_photons,
+                                              pass_jitter)
 from photonmap.scene import scene_from_dict
 from photonmap.support.trace import RayTracer
 
 DATA = Path(__file__).parent / "data"
+
+
+# Where each pass's eye rays go in their pixels
+
+def test_the_two_dimensional_sobol_points_are_scipys():
+    # sobol_point_2d writes out the first two dimensions of scipy's sequence (which
+    # takes 1.3 s to import in every worker): the same numbers, in the same order
+    assert all(np.array_equal(sobol_point_2d(i), sobol_point(i)[:2]) for i in range(257))
+    assert np.array_equal(sobol_point_2d(4095), sobol_point(4095)[:2])
+
+
+def test_a_pixels_passes_fill_it_evenly():
+    # The first 2^m points are a (0, m, 2)-net: each of the 16 cells of every
+    # partition of the square into 1/2^a x 1/2^(4-a) boxes holds exactly one of 16
+    # points; a pixel's shift moves them all alike (mod 1), which keeps one per box
+    points = np.array([sobol_point_2d(i) for i in range(16)])
+    for a in range(5):
+        cell = np.floor(points[:, 0] * 2**a) * 2**(4 - a) + np.floor(points[:, 1] * 2**(4 - a))
+        assert sorted(cell) == list(range(16))
+
+
+def test_each_pass_places_its_eye_rays_uniformly():
+    # Within one pass the pixels' shifts make the jitter uniform on [0, 1)^2 (whatever
+    # the Sobol point): a chi-square test over 8 x 8 cells of 65,536 pixels' rays
+    from scipy import stats
+
+    camera = load_scene("cornell").camera.resized(256, 256)
+    for number in (0, 5):
+        jitter = pass_jitter(np.random.SeedSequence(4), camera, number)
+        assert jitter.shape == (65536, 2) and jitter.min() >= 0.0 and jitter.max() < 1.0
+        cell = np.floor(jitter * 8).astype(int)
+        counts = np.bincount(cell[:, 0] * 8 + cell[:, 1], minlength=64)
+        assert stats.chisquare(counts).pvalue > 1e-3
 
 
 # The update rule and the gather, on numbers
@@ -216,9 +251,12 @@ def test_fixed_radius_converges_to_its_bias_and_ppm_to_the_answer():
 def test_time_budget_stops_the_passes():
     import time
 
+    # In this process: the budget counts the workers' start-up too, and a forkserver
+    # that no earlier test started takes 1.5-2 s, the whole budget, so that run alone
+    # this test saw one pass
     scene = load_scene("plane-point")
     settings = ProgressiveSettings(passes=100_000, seconds=1.0, photons=10_000, width=16,
-                                   height=16)
+                                   height=16, workers=1)
     start = time.perf_counter()
     result = render_progressive(scene, settings)
     elapsed = time.perf_counter() - start

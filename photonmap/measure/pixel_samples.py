@@ -65,6 +65,25 @@ def sobol_point(index):
     return engine.random(1)[0]
 
 
+def sobol_point_2d(index):
+    """Point ``index`` of the first two dimensions of the unscrambled Sobol sequence, (2,),
+    exactly as :func:`sobol_point` (scipy's) gives them, without importing scipy.stats
+    (1.3 s in each new process). The first dimension's direction numbers are 1/2, 1/4,
+    1/8, ... (van der Corput's sequence), the second's m_k / 2^k with m_1 = 1 and
+    m_k = 2 m_(k-1) XOR m_(k-1) (the polynomial x + 1); point i is the XOR of the
+    direction numbers of the bits of its Gray code i XOR (i >> 1), as scipy orders them.
+    """
+    gray = index ^ (index >> 1)
+    x = y = 0
+    m = 1
+    for bit in range(32):
+        if gray >> bit & 1:
+            x ^= 1 << (31 - bit)
+            y ^= m << (31 - bit)
+        m = (m << 1) ^ m
+    return np.array([x, y]) / 2.0**32
+
+
 def pixel_shifts(seed, pixels):
     """The random shifts of one replicate, (pixels, SAMPLE_DIMENSIONS) uniform on [0, 1),
     drawn from ``seed`` (an int or a numpy.random.SeedSequence)."""

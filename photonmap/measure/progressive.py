@@ -42,17 +42,25 @@ standing on the surface, where the disc leaves the surface, the paper's estimate
 by up to half and its squared bias falls only as fast as R (the width of that strip),
 passes^(-1/6). On ``cornell`` these two held the squared bias near 1e-3 (1.07e-3 after
 64 passes, 0.85e-3 after 256: the edges, and the ceiling behind the light lit by the
-light's underside 1 cm below it); with them it is about 1e-4 from the 8th pass on, of
-which 4e-5 is the reference's own noise (``python -m photonmap converge cornell
---methods ppm --seconds 160``). What is left is the blur of light that changes within R:
-the dark ceiling just behind the light, the floor at the feet of the boxes. The first
+light's underside 1 cm below it); with them it is about 1.2e-4 to 1.5e-4 from the 4th
+pass on, of which 4e-5 is the reference's own noise (``python -m photonmap converge
+cornell --methods ppm --seconds 120 --seeds 6``: 1.4e-4, 1.9e-4, 1.5e-4, 1.4e-4, 1.3e-4,
+1.2e-4 at 4 to 128 passes, the rise within the estimate's noise). What is left is the
+blur of light that changes within R: the dark ceiling just behind the light, the floor
+at the feet of the boxes. Each pass's eye rays are placed in their pixels by a shifted
+Sobol point (``visible_points.pass_jitter``), which takes the relative MSE at 128 passes
+from 0.00046 to 0.00036 at about the same seconds, most of it along the light's edge.
+(Beyond Hachisuka and Jensen, who jitter each pass independently.) The first
 radius R_0 is the median distance from the visible points of a sample of the pixels to
 their ``initial_photons``-th nearest photon of the first pass, direct ones included
 (:func:`initial_radius`).
 
-Work and randomness: pass p draws from child p of ``SeedSequence(settings.seed)``, its
-photons from one child of that (``passes.photon_pass``, chunks of its own), its eye rays
-from another, spawned for chunks of EYE_CHUNK pixels. The eye chunks are tasks
+Work and randomness: ``SeedSequence(settings.seed)`` has two children. Pass p draws from
+child p of the first, its photons from one child of that (``passes.photon_pass``, chunks
+of its own), its eye rays from another, spawned for chunks of EYE_CHUNK pixels; where in
+its pixel pass p's eye ray goes is point p of the Sobol sequence shifted by the pixel's
+own random shift, drawn once for the run from the second child
+(``visible_points.pass_jitter``, as the path tracer's ``pixel_samples``). The eye chunks are tasks
 (``visible_points.pixel_task``: visible points, direct light, coverage and gather) on the same
 workers as the photon chunks (``support.parallel``), opened once for the whole run; so
 the same seed gives the same image whatever the workers, and a run of P passes is the
@@ -241,6 +249,7 @@ def one_pass(scene, settings, context, workers, seed, statistics, timer):
     """Photons, then every eye chunk, then the update: one pass, ``seed`` its
     SeedSequence (three children: photons, eye rays, R_0). Returns the statistics
     (started at R_0 on the first pass)."""
+    number = 0 if statistics is None else statistics.passes
     photon_seed, eye_seed, radius_seed = seed.spawn(3)
     camera = context.camera
     pixels = camera.width * camera.height
@@ -256,7 +265,7 @@ def one_pass(scene, settings, context, workers, seed, statistics, timer):
             photons = photons.select(photons.bounces >= 1)
     with timer("eye rays, discs and gather"):
         firsts = range(0, pixels, EYE_CHUNK)
-        chunks = [(first, min(first + EYE_CHUNK, pixels), chunk_seed)
+        chunks = [(first, min(first + EYE_CHUNK, pixels), chunk_seed, number)
                   for first, chunk_seed in zip(firsts, eye_seed.spawn(len(firsts)))]
         context.shared.update(radius=statistics.radius, photon_tree=cKDTree(photons.position),
                               photon_normal=photons.normal, photon_power=photons.power)
@@ -283,12 +292,13 @@ def progressive_passes(scene, settings, *, tracer=None, timer=None):
                                   settings.height or scene.camera.height)
     timer = timer or Timer()
     start = time.perf_counter()
-    root = np.random.SeedSequence(settings.seed)
+    # Child p of the first child is pass p's seed; the second seeds the pixels' shifts
+    root, shift_seed = np.random.SeedSequence(settings.seed).spawn(2)
     statistics, last_pass = None, 0.0
     with open_workers(settings.workers) as workers:
         # The tasks read the settings as numbers: open workers stay here
         context = PassContext(
-            scene, camera=camera, materials=Materials.of(scene),
+            scene, camera=camera, materials=Materials.of(scene), shift_seed=shift_seed,
             settings=replace(settings, workers=worker_count(workers)),
         ).with_tracer(tracer or RayTracer(scene, workers=1))
         for number in range(settings.passes):

@@ -46,6 +46,7 @@ from ..gather import DEFAULT_NORMAL_COS
 from ..support.sampling import dot, orthonormal_basis, take
 from ..support.trace import offset_origin
 from .eye_paths import add_direct_light, bounce_directions, choose_bounces
+from .pixel_samples import pixel_shifts, rotated, sobol_point_2d
 
 COVERAGE_PROBES = 4          # probe rays per visible point per pass, one per sector
 SLAB = 0.25                  # photons count within +-SLAB R of the visible point's tangent plane
@@ -80,8 +81,11 @@ class VisiblePoints:
 
 
 def trace_visible_points(scene, tracer, camera, pixel, materials, *, rng, shadow_rays=True,
-                         max_depth=64):
+                         max_depth=64, jitter=None):
     """Trace one jittered eye ray per pixel to its first diffuse point.
+
+    ``jitter`` (n, 2) in [0, 1) places each eye ray in its pixel; None draws it from
+    ``rng``.
 
     At every hit the ray picks diffuse, mirror or glass in proportion to Jensen's P_d,
     P_s, P_t on its throughput (``eye_paths.choose_bounces``, never absorbed: a pixel
@@ -99,7 +103,9 @@ def trace_visible_points(scene, tracer, camera, pixel, materials, *, rng, shadow
     """
     n = len(pixel)
     direct = np.zeros((n, 3))
-    origin, direction = camera.generate_rays(pixel, rng.random((n, 2)))
+    if jitter is None:
+        jitter = rng.random((n, 2))
+    origin, direction = camera.generate_rays(pixel, jitter)
     path = np.arange(n)
     throughput = np.ones((n, 3))
     found = []                                 # VisiblePoints of each depth
@@ -268,18 +274,19 @@ class PixelPass:
 
 def pixel_task(context, chunk):
     """Task: the visible points of pixels ``first:stop`` and the pass's photons within
-    their radii; ``chunk = (first, stop, seed)``.
+    their radii; ``chunk = (first, stop, seed, number)``, ``number`` the pass's.
 
-    ``context`` holds ``camera``, ``materials``, ``settings``, ``radius`` (every pixel's
-    R_i) and the pass's photons: ``photon_tree`` (a cKDTree), ``photon_normal``,
-    ``photon_power``.
+    ``context`` holds ``camera``, ``materials``, ``settings``, ``shift_seed`` (the run's
+    SeedSequence of the pixels' shifts), ``radius`` (every pixel's R_i) and the pass's
+    photons: ``photon_tree`` (a cKDTree), ``photon_normal``, ``photon_power``.
     """
-    first, stop, seed = chunk
+    first, stop, seed, number = chunk
     settings, rng = context.settings, np.random.default_rng(seed)
     points, direct = trace_visible_points(
         context.scene, context.tracer, context.camera, np.arange(first, stop),
         context.materials, rng=rng, shadow_rays=settings.shadow_rays,
-        max_depth=settings.max_depth)
+        max_depth=settings.max_depth,
+        jitter=pass_jitter(context.shift_seed, context.camera, number)[first:stop])
     radius = np.take(context.radius, points.pixel)
     coverage = disc_coverage(context.tracer, points, radius,
                              normal_cos=settings.normal_cos, rng=rng)
@@ -287,3 +294,18 @@ def pixel_task(context, chunk):
                                  context.photon_normal, context.photon_power,
                                  normal_cos=settings.normal_cos)
     return PixelPass(points.pixel, count, points.weight * flux, coverage, direct)
+
+
+def pass_jitter(shift_seed, camera, number):
+    """Where pass ``number`` puts each pixel's eye ray: (pixels, 2) in [0, 1).
+
+    Point ``number`` of the 2-dimensional Sobol sequence
+    (``pixel_samples.sobol_point_2d``), shifted by each pixel's own random shift (drawn
+    from ``shift_seed``, the same in every pass): over the passes a pixel's eye rays
+    spread evenly over it instead of clumping, as the path tracer's samples do
+    (``pixel_samples``). Each pass's ray is still uniform in its pixel, so the estimate
+    is what it was; only the mean over the passes is less noisy, most of all where a
+    pixel straddles an edge, the light's above all.
+    """
+    shift = pixel_shifts(shift_seed, camera.width * camera.height)[:, :2]
+    return rotated(sobol_point_2d(number), shift)
