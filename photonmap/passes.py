@@ -46,10 +46,11 @@ from .support.progress import progress_bar
 PHOTON_CHUNK = 1 << 16        # photons per chunk: the unit of seeding and of work
 
 # New local processes from a forkserver take 1-2 s to start (it imports NumPy, SciPy,
-# Embree and photonmap; forked ones, as the command line's, are ready at once). A pass 1 of up to this many photons (global and caustic) ends
-# sooner run here while they start than run on them once started: 200,000 photons take
-# 1.2-1.5 s here to trace, store and drop onto texels, and 2 workers do at most 1.8
-# times what one does. The photons are the same wherever their chunks run.
+# Embree and photonmap; forked ones, as the command line's, are ready at once). A pass 1
+# of up to this many photons (global and caustic) ends sooner run here while they start
+# than run on them once started: 200,000 photons take 1.2-1.5 s here to trace, store and
+# drop onto texels, and 2 workers do at most 1.8 times what one does. The photons are
+# the same wherever their chunks run.
 PHOTONS_WHILE_STARTING = 300_000
 
 

@@ -282,7 +282,8 @@ def test_a_fresh_process_forks_its_workers_until_embree_or_a_thread_runs(tmp_pat
     command = subprocess.run([sys.executable, "-m", "photonmap", "render", "cornell",
                               "--photons", "20000", "--spp", "2", "--size", "80x64",
                               "--seed", "5", "--out", str(out), "--no-progress",
-                              "--workers", "2"], capture_output=True, text=True, timeout=300)
+                              "--workers", "2"],
+                             capture_output=True, text=True, timeout=300)
     assert command.returncode == 0, command.stderr
     assert "2 local processes" in command.stdout
     assert np.array_equal(np.load(out.with_suffix(".npy")),

@@ -44,7 +44,8 @@ def test_a_pixels_passes_fill_it_evenly():
     # points; a pixel's shift moves them all alike (mod 1), which keeps one per box
     points = np.array([sobol_point_2d(i) for i in range(16)])
     for a in range(5):
-        cell = np.floor(points[:, 0] * 2**a) * 2**(4 - a) + np.floor(points[:, 1] * 2**(4 - a))
+        column, row = np.floor(points[:, 0] * 2**a), np.floor(points[:, 1] * 2**(4 - a))
+        cell = column * 2**(4 - a) + row
         assert sorted(cell) == list(range(16))
 
 

@@ -60,9 +60,9 @@ child p of the first, its photons from one child of that (``passes.photon_pass``
 of its own), its eye rays from another, spawned for chunks of EYE_CHUNK pixels; where in
 its pixel pass p's eye ray goes is point p of the Sobol sequence shifted by the pixel's
 own random shift, drawn once for the run from the second child
-(``visible_points.pass_jitter``, as the path tracer's ``pixel_samples``). The eye chunks are tasks
-(``visible_points.pixel_task``: visible points, direct light, coverage and gather) on the same
-workers as the photon chunks (``support.parallel``), opened once for the whole run; so
+(``visible_points.pass_jitter``, as the path tracer's ``pixel_samples``). The eye chunks
+are tasks (``visible_points.pixel_task``: visible points, direct light, coverage and
+gather) on the same workers as the photon chunks (``support.parallel``), opened once for the whole run; so
 the same seed gives the same image whatever the workers, and a run of P passes is the
 first P passes of any longer run.
 """

@@ -83,7 +83,7 @@ from .pixel_samples import (REPLICATES, ReplicateSums, pixel_shifts, replicate_o
                             rotated, sobol_point)
 
 MAX_DEPTH = 1024        # a safety net: Russian roulette ends paths long before
-ROULETTE_FROM = 2       # hits before this one (the first two) choose a bounce but never absorb
+ROULETTE_FROM = 2       # the first two hits choose a bounce but never absorb
 PASSES_AT_ONCE = 1      # sample passes handed to each worker at a time
 
 
@@ -189,7 +189,7 @@ def trace_paths(scene, tracer, camera, pixel, materials, samples, *, rng,
         add_direct_light(scene, tracer, radiance, path, throughput, hits.position, normal,
                          geometric, rho_d, rng=rng)
 
-        # Russian roulette (not at the first two hits): diffuse, mirror, dielectric or absorbed
+        # Russian roulette (not at the first two hits): diffuse, mirror, glass or absorbed
         rows = choose_bounces(throughput, rho_d, take(materials.specular, material),
                               take(materials.transmission, material),
                               absorb=depth >= ROULETTE_FROM, rng=rng)
@@ -234,8 +234,8 @@ def sample_passes(scene, spp, *, seed=1, width=None, height=None, workers=2,
     """Yield :class:`SamplePass` es, one path per pixel each, in order, ``spp`` of them.
 
     ``SeedSequence(seed)`` has two children: the first's child ``s`` is pass ``s``'s
-    generator, the second's REPLICATES (4) children the replicates' shifts. The passes are tasks
-    (:func:`sample_pass`) run on ``workers`` (a number of processes, or workers already
+    generator, the second's REPLICATES (4) children the replicates' shifts. The passes are
+    tasks (:func:`sample_pass`) run on ``workers`` (a number of processes, or workers already
     open: :func:`support.parallel.open_workers`), one per worker at a time, so that each
     pass is yielded about when it is done.
     """
