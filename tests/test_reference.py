@@ -182,8 +182,8 @@ def test_no_nan_and_an_error_for_no_samples():
 @pytest.mark.slow
 def test_cornell_matches_mitsuba_at_1024_spp():
     # The check: relative MSE under 0.001 at 1024 spp against
-    # tests/data/cornell-256.npy. Measured: 2.7e-4 (0.0046 at 64 spp, 0.00104 at 256),
-    # the reference's own 4e-5 included; about 2 minutes on 2 cores.
+    # tests/data/cornell-256.npy. Measured: 2.0e-4 (0.00074 at 256 spp), the reference's
+    # own 4e-5 included; 285 s on 2 cores (2026-12-16).
     scene = load_scene("cornell")
     reference = np.load(DATA / "cornell-256.npy")
     result = path_trace(scene, 1024, seed=1, workers=2)
