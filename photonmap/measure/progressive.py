@@ -45,8 +45,9 @@ passes^(-1/6). On ``cornell`` these two held the squared bias near 1e-3 (1.07e-3
 light's underside 1 cm below it); with them it is about 1.2e-4 to 1.5e-4 from the 4th
 pass on, of which 4e-5 is the reference's own noise (``python -m photonmap converge
 cornell --methods ppm --seconds 120 --seeds 6``: 1.4e-4, 1.9e-4, 1.5e-4, 1.4e-4, 1.3e-4,
-1.2e-4 at 4 to 128 passes; whether the rise from 4 to 8 passes, 1e-5 with 12 seeds, is
-the estimate's noise is not settled). What is left is the
+1.2e-4 at 4 to 128 passes; the rise from 4 to 8 passes is the estimate's noise: with
+12 seeds it is 2.05e-4 to 2.15e-4 for seeds 1-12 and 3.16e-4 to 2.04e-4 for seeds
+13-24). What is left is the
 blur of light that changes within R: the dark ceiling just behind the light, the floor
 at the feet of the boxes. Each pass's eye rays are placed in their pixels by a shifted
 Sobol point (``visible_points.pass_jitter``), which takes the relative MSE at 128 passes
