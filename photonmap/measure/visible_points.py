@@ -2,9 +2,9 @@
 surface, how much of the disc about each lies on that surface, and the photons in it;
 :func:`pixel_task` does all three for a chunk of pixels, one task of a pass.
 
-- **Visible points** (:func:`trace_visible_points`): one jittered eye ray per pixel,
-  through mirrors and glass, to its first diffuse point x; the eye path's weight times
-  f_r = rho_d / pi is kept with it.
+- **Visible points** (:func:`trace_visible_points`): one jittered eye ray per pixel
+  (placed in it by :func:`pass_jitter`), through mirrors and glass, to its first diffuse
+  point x; the eye path's weight times f_r = rho_d / pi is kept with it.
 - **The disc's coverage** (:func:`disc_coverage`): the estimate divides the photons' flux
   within R of x by the disc's area pi R^2, as if the surface filled the disc. Within R of
   a corner, an edge or an object standing on the surface it does not: the photons on the
