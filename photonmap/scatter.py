@@ -102,7 +102,8 @@ def roulette_probabilities(power, diffuse, specular, transmission):
     Parameters
     ----------
     power : (n, 3) float64, the arriving flux Phi
-    diffuse, specular, transmission : (n, 3) float64, rho_d, rho_s, rho_t at each hit
+    diffuse, specular, transmission : (n, 3) float64, rho_d, rho_s, rho_t at each hit; or
+        None for a part no surface of the scene has (its P is 0, with nothing to compute)
 
     Returns
     -------
@@ -112,9 +113,12 @@ def roulette_probabilities(power, diffuse, specular, transmission):
     """
     peak = channel_max(power)
     safe_peak = np.where(peak > 0.0, peak, 1.0)
-    p_d = channel_max(diffuse * power) / safe_peak
-    p_s = channel_max(specular * power) / safe_peak
-    p_t = channel_max(transmission * power) / safe_peak
+
+    def share(reflectance):
+        if reflectance is None:
+            return np.zeros(len(power))
+        return channel_max(reflectance * power) / safe_peak
+    p_d, p_s, p_t = share(diffuse), share(specular), share(transmission)
     total = np.maximum(p_d + p_s + p_t, 1.0)
     return p_d / total, p_s / total, p_t / total
 
@@ -140,21 +144,13 @@ def survivor_power(power, reflectance, probability):
 
 @dataclass(frozen=True)
 class Flight:
-    """The photons still in flight, about to be traced.
+    """The photons still in flight, about to be traced."""
 
-    Attributes
-    ----------
-    origin, direction : (n, 3) float64, the rays to trace
-    power : (n, 3) float64 [W]
-    path : (n,) uint8, DIRECT, CAUSTIC or INDIRECT so far
-    photon : (n,) uint16 or int64, which emitted photon each one is (its row in ``photons``)
-    """
-
-    origin: np.ndarray
-    direction: np.ndarray
-    power: np.ndarray
-    path: np.ndarray
-    photon: np.ndarray
+    origin: np.ndarray           # (n, 3) float64, the rays to trace
+    direction: np.ndarray        # (n, 3) float64, unit
+    power: np.ndarray            # (n, 3) float64 [W]
+    path: np.ndarray             # (n,) uint8, DIRECT, CAUSTIC or INDIRECT so far
+    photon: np.ndarray           # (n,) uint16 or int64, its row in the emitted ``photons``
 
     def __len__(self):
         return len(self.photon)
@@ -178,6 +174,9 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
     stats : ScatterStats
     """
     stores = channel_max(scene.diffuse) > 0.0      # (M,) a diffuse part: photons are stored
+    # rho_d, rho_s, rho_t of each material; a part no material has is left out (P = 0)
+    parts = [table if np.any(table > 0.0) else None
+             for table in (scene.diffuse, scene.specular, scene.transmission)]
     tally = np.zeros(5, dtype=np.int64)         # photons per outcome: DIFFUSE ... ESCAPED
     escaped_power = np.zeros(3)
     first_specular = 0
@@ -186,33 +185,40 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
     flight = Flight(photons.position, photons.direction, photons.power,
                     np.full(len(photons), DIRECT, dtype=np.uint8),
                     np.arange(len(photons), dtype=number_type))
-    records, stored_photon = [], []
+    # every bounce's rays, whole (nothing is copied per bounce), and which rows are stored
+    records, stored_rows, stored_photon, first_row = [], [], [], 0
     for bounce in range(max_bounces):
         if len(flight) == 0:
             break
         hits = tracer.intersect(flight.origin, flight.direction)
         material = np.where(hits.hit, hits.material, 0)
+        facing = hits.facing(flight.direction)           # (shading, geometric) normals
         stored = np.flatnonzero(np.take(stores, material) & hits.hit)
-        records.append(stored_records(hits, flight, stored, bounce))
+        records.append(PhotonRecords(
+            hits.position, flight.direction, flight.power, facing[0],
+            np.full(len(flight), min(bounce, MAX_BOUNCE_COUNT), np.uint8), flight.path))
+        stored_rows.append(stored + first_row)
+        first_row += len(flight)
         stored_photon.append(np.take(flight.photon, stored))
 
         # Russian roulette: absorbed, reflected or refracted (or escaped: no hit)
-        probabilities = roulette_probabilities(
-            flight.power, take(scene.diffuse, material), take(scene.specular, material),
-            take(scene.transmission, material))
+        probabilities = roulette_probabilities(flight.power, *(
+            None if table is None else take(table, material) for table in parts))
         outcome = roulette(*probabilities, rng.random(len(flight)))
-        outcome[~hits.hit] = ESCAPED
+        escaped = np.flatnonzero(~hits.hit)
+        outcome[escaped] = ESCAPED
         counts = np.bincount(outcome, minlength=5)
         tally += counts
-        escaped_power += flight.power[outcome == ESCAPED].sum(axis=0)
+        escaped_power += take(flight.power, escaped).sum(axis=0)
         if bounce == 0:
             first_specular = int(counts[SPECULAR] + counts[REFRACTED])
-        flight = scatter_survivors(scene, tracer, hits, material, flight, outcome,
+        flight = scatter_survivors(scene, tracer, hits, facing, material, flight, outcome,
                                    probabilities, rng=rng)
 
-    # Each photon's records together, in the order it made them (the sort is stable)
+    # The stored rows, taken once: each photon's together, in the order it made them
     order = np.argsort(np.concatenate(stored_photon), kind="stable") if records else None
-    records = PhotonRecords.concatenate(records, order)
+    rows = None if order is None else np.take(np.concatenate(stored_rows), order)
+    records = PhotonRecords.concatenate(records, rows)
     stats = ScatterStats(
         emitted=len(photons), emitted_power=photons.power.sum(axis=0), stored=len(records),
         diffuse=int(tally[DIFFUSE]), specular=int(tally[SPECULAR]),
@@ -223,64 +229,57 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
     return records, stats
 
 
-def stored_records(hits, flight, index, bounce):
-    """The records of the hits ``index`` (those on a surface with a diffuse part).
-
-    The normal is the shading normal turned to the side the photon came from by the
-    facet's normal, as the renderer turns the normals of its look-ups."""
-    arriving, normal = take(flight.direction, index), take(hits.shading_normal, index)
-    behind = dot(arriving, take(hits.geometric_normal, index)) > 0.0
-    normal[behind] *= -1.0                 # in place: few rows, no (n, 3) product
-    return PhotonRecords(take(hits.position, index), arriving, take(flight.power, index),
-                         normal, np.full(len(index), min(bounce, MAX_BOUNCE_COUNT), np.uint8),
-                         np.take(flight.path, index))
-
-
 # Assignment 1B.5
-def scatter_survivors(scene, tracer, hits, material, flight, outcome, probabilities, *, rng):
-    """The photons that go on, with their new direction, power and path, leaving the hit.
+def scatter_survivors(scene, tracer, hits, facing, material, flight, outcome, probabilities,
+                      *, rng):
+    """The photons that go on (a :class:`Flight`): their new direction, power and path,
+    leaving the hit.
 
     The survivors are gathered in the order of their outcome (``roulette``), so that the
-    diffuse, the specular and the refracted ones are each one slice of the arrays.
-
-    Returns
-    -------
-    Flight
+    diffuse, the specular and the refracted ones are each one slice of the arrays. A
+    diffuse bounce leaves about the ``facing`` normals (shading, geometric: turned to the
+    side the photon came from); a mirror or a dielectric turns the hit's own normals.
     """
     counts = np.bincount(outcome, minlength=5)
     order = np.argsort(outcome, kind="stable")[:counts[:ABSORBED].sum()]
     d, s = counts[DIFFUSE], counts[DIFFUSE] + counts[SPECULAR]
     lobes = {DIFFUSE: slice(0, d), SPECULAR: slice(d, s), REFRACTED: slice(s, len(order))}
-    arriving = take(flight.direction, order)
-    shading, geometric = take(hits.shading_normal, order), take(hits.geometric_normal, order)
     material = np.take(material, order)
     probability = np.concatenate([np.take(p, order[lobes[k]])
                                   for k, p in zip(lobes, probabilities)])
     reflectance = np.concatenate([take(table, material[lobes[k]]) for k, table in
                                   zip(lobes, (scene.diffuse, scene.specular,
                                               scene.transmission))])
-    leaving = np.empty_like(arriving)
-    # Diffuse: a cosine-weighted direction about the shading normal, on the arriving side
+    # the hit points become the new rays' origins, moved off the surface lobe by lobe
+    origin = take(hits.position, order)
+    leaving = np.empty_like(origin)
+    # Diffuse: a cosine-weighted direction about the shading normal, on the arriving side,
+    # leaving from that side of the facet (the bounce keeps w . n_g >= 0)
     k = lobes[DIFFUSE]
-    behind = np.flatnonzero(dot(arriving[k], geometric[k]) > 0.0)   # rows of the first d
-    shading[behind] *= -1.0                # turned in place (the other lobes keep theirs)
-    geometric[behind] *= -1.0
-    leaving[k] = diffuse_bounce(shading[k], geometric[k], rng.random((d, 2)))
-    # Specular: the mirror direction (about the smooth normal, kept above the surface)
-    k = lobes[SPECULAR]
-    if counts[SPECULAR]:
-        leaving[k] = mirror_direction(arriving[k], shading[k], geometric[k])
-    # Refracted: through a dielectric, reflected or refracted by the Fresnel equations
-    k = lobes[REFRACTED]
-    if counts[REFRACTED]:
-        leaving[k] = dielectric_bounce(arriving[k], shading[k], geometric[k],
-                                       np.take(scene.ior, material[k]),
-                                       rng.random(counts[REFRACTED]))
+    geometric = take(facing[1], order[k])
+    shading = geometric if facing[0] is facing[1] else take(facing[0], order[k])
+    leaving[k] = diffuse_bounce(shading, geometric, rng.random((d, 2)))
+    geometric *= tracer.epsilon             # now the step off the surface, epsilon n_g
+    origin[k] += geometric
+    # Specular and refracted: a mirror (about the smooth normal, kept above the surface),
+    # or a dielectric that reflects or refracts by the Fresnel equations
+    for lobe in (SPECULAR, REFRACTED):
+        k = lobes[lobe]
+        if counts[lobe] == 0:
+            continue
+        arriving = take(flight.direction, order[k])
+        shading, geometric = take(hits.shading_normal, order[k]), take(hits.geometric_normal,
+                                                                       order[k])
+        if lobe == SPECULAR:
+            leaving[k] = mirror_direction(arriving, shading, geometric)
+        else:
+            leaving[k] = dielectric_bounce(arriving, shading, geometric, np.take(
+                scene.ior, material[k]), rng.random(counts[lobe]))
+        origin[k] = offset_origin(origin[k], geometric, leaving[k], tracer.epsilon)
     # The path type of the photons that go on: a diffuse bounce makes it INDIRECT
     path = np.take(flight.path, order)
     path[:d] = INDIRECT
     path[d:] = np.where(path[d:] == INDIRECT, INDIRECT, CAUSTIC)
-    origin = offset_origin(take(hits.position, order), geometric, leaving, tracer.epsilon)
     power = survivor_power(take(flight.power, order), reflectance, probability)
     return Flight(origin, leaving, power, path, np.take(flight.photon, order))
 

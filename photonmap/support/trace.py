@@ -56,6 +56,20 @@ class Hits:
     def __len__(self):
         return len(self.hit)
 
+    def facing(self, arriving):
+        """The shading and geometric normals, (n, 3) each, turned by the facet's normal to
+        the side rays arriving along ``arriving`` (n, 3) came from; one (read-only) array
+        where no hit is smooth."""
+        behind = np.flatnonzero(dot(arriving, self.geometric_normal) > 0.0)
+        geometric = self.geometric_normal.copy()
+        geometric[behind] *= -1.0              # in place: few rows, no (n, 3) product
+        if self.shading_normal is self.geometric_normal:
+            geometric.flags.writeable = False
+            return geometric, geometric
+        shading = self.shading_normal.copy()
+        shading[behind] *= -1.0
+        return shading, geometric
+
     def select(self, mask):
         """The hits of the rows ``mask`` picks (a boolean mask or an index array)."""
         index = np.flatnonzero(mask) if np.asarray(mask).dtype == bool else mask
@@ -176,11 +190,13 @@ class RayTracer:
         distance (n,) arrays, of any numeric dtype."""
         hit = triangle >= 0
         miss = np.flatnonzero(~hit)
-        index = triangle.astype(np.int64)                    # (n,) -1 for a miss
+        # (n,) -1 for a miss: its rows read the last triangle and are zeroed below
+        index = triangle.astype(np.int64)
         u = u.astype(np.float64)
         v = v.astype(np.float64)
         if len(miss):
-            index, u, v = np.where(hit, index, 0), np.where(hit, u, 0.0), np.where(hit, v, 0.0)
+            u[miss] = 0.0                  # Embree's own for a miss, from any caller
+            v[miss] = 0.0
         # The hit point from its barycentrics: x = v0 + u e1 + v e2
         position = take(self.corner, index)             # (n, 3)
         edge = take(self.edge1, index)
@@ -198,11 +214,11 @@ class RayTracer:
             if shading is not geometric:
                 shading[miss] = 0.0
             material[miss] = -1
-            index[miss] = -1
+        distance = distance.astype(np.float64)
+        distance[miss] = np.inf
         if shading is geometric:
             geometric.flags.writeable = False
-        return Hits(hit, np.where(hit, distance.astype(np.float64), np.inf), position, index,
-                    material, geometric, shading)
+        return Hits(hit, distance, position, index, material, geometric, shading)
 
     def _shading_normal(self, index, u, v, geometric, hit):
         """The interpolated vertex normals of the smooth hits; ``geometric`` itself if none.
