@@ -367,12 +367,15 @@ def test_lossless_glass_is_invisible_in_a_white_furnace(tmp_path, ior):
     """Where the radiance is the same in every place and direction, a lossless dielectric
     changes nothing: radiance / n^2 is kept through every refraction, and reflection and
     refraction share the same L. Through the whole renderer (mirror and glass recursion
-    with 1/eta^2, the caustic map where shadow rays meet glass, the global map) the image
-    is L = 2: its mean within 1.5%, the pixels that see the ball within 3%. The k/(k-1)
-    bias of the estimate (2% of the indirect half) and the photon noise (pixel spread 5%,
-    over ~100 pixels on the ball) make these margins; measured: within 0.7% for both."""
+    with 1/eta^2, the caustic map where shadow rays meet glass, final gathering from the
+    global map) the image is L = 2: its mean within 1.5%, the pixels that see the ball
+    within 3%. Measured over seeds 1-8 at each index: the image mean is off by at most
+    0.1%, with a spread (sd) of at most 0.34%; the ball's by at most 0.2%, spread 0.65%:
+    each bound is more than 4 sd away. Final gathering makes the test this sharp: looked up
+    directly, the ~100 pixels on the ball see the global map through a lens, at a few
+    dozen photon neighbourhoods, and their mean spreads by 4% at n = 1.33."""
     scene = white_furnace(tmp_path, ior)
-    result = render(scene, RenderSettings(photons=20_000, k=50, spp=4,
+    result = render(scene, RenderSettings(photons=20_000, k=50, spp=4, gather_rays=32,
                                           caustic_photons=20_000, seed=1, workers=2))
     image = result.image[..., 0].astype(np.float64)
     assert np.all(np.isfinite(result.image))
