@@ -49,7 +49,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .store import decode_unit
-from .support.optics import facing, specular_branches
+from .support.optics import choose_branch, facing, specular_branches
 from .support.parallel import PassContext, run_tasks
 from .support.sampling import diffuse_bounce, dot
 from .support.texels import TexelGrid
@@ -237,22 +237,20 @@ def final_gather(scene, tracer, texels, hits, normal, reflectance, *, rays, max_
         for channel in range(3):
             gathered[:, channel] += np.bincount(point, radiance[:, channel], minlength=n)
 
-        # Mirrors and glass: follow one branch, chosen in proportion to its weight
+        # Mirrors and glass: follow one branch, chosen by its share of the flux
         goes_on = np.flatnonzero((triangle >= 0) & specular[scene.triangle_material[safe]])
         if depth == max_depth or len(goes_on) == 0:
             break
         found = tracer.hits_on_triangles(triangle[goes_on], u[goes_on], v[goes_on],
                                          distance[goes_on])
         direction, point, weight = direction[goes_on], point[goes_on], weight[goes_on]
-        reflected, w_r, refracted, w_t = specular_branches(
+        reflected, w_r, refracted, w_t, eta = specular_branches(
             direction, found.shading_normal, found.geometric_normal,
             scene.specular[found.material], scene.transmission[found.material],
             scene.ior[found.material])
-        p_r, p_t = w_r.max(axis=1), w_t.max(axis=1)
-        total = p_r + p_t
-        alive = total > 0
-        choose_reflected = rng.random(len(point)) * total < p_r
-        probability = np.where(choose_reflected, p_r, p_t) / np.where(alive, total, 1.0)
+        choose_reflected, probability = choose_branch(w_r, w_t, eta,
+                                                      rng.random(len(point)))
+        alive = probability > 0.0
         branch_weight = np.where(choose_reflected[:, None], w_r, w_t)
         weight = weight * branch_weight / np.where(alive, probability, 1.0)[:, None]
         direction = np.where(choose_reflected[:, None], reflected, refracted)

@@ -16,18 +16,22 @@ Beyond the lecture, two ways to keep the number of rays bounded, both unbiased:
 
 - an eye ray splits into both branches only at its first ``SPLIT_DEPTH`` specular
   bounces (:func:`split_rays`); deeper, one branch goes on (:func:`one_branch_rays`),
-  the reflected one with probability ``P_r = max(w_r) / (max(w_r) + max(w_t))``, its
-  weight divided by that probability. So an eye ray makes at most 2^SPLIT_DEPTH = 8 rays
-  at any depth, and at most ``1 + 2 + 4 + 8 (max_depth - 2)`` in all (71 at max_depth
-  10), where splitting at every bounce could make 2^max_depth at the last. The first
-  three bounces, where nearly all of the light through glass is, are followed exactly;
+  the reflected one with probability ``P_r = max(w_r) / (max(w_r) + max(eta^2 w_t))``,
+  its weight divided by that probability: the branches' shares of the flux,
+  ``rho_s + rho_t F`` and ``rho_t (1 - F)`` (:func:`support.optics.choose_branch`).
+  Choosing by the radiance weights instead, whose 1/eta^2 is 16 for a ray leaving glass
+  of n = 4, gave single pixels at 31-35 times the radiance of the white furnace in
+  ``tests/test_stability.py``. So an eye ray makes at most 2^SPLIT_DEPTH = 8 rays at any depth, and at most
+  ``1 + 2 + 4 + 8 (max_depth - 2)`` in all (71 at max_depth 10), where splitting at
+  every bounce could make 2^max_depth at the last. The first three bounces, where
+  nearly all of the light through glass is, are followed exactly;
 - a branch whose weight falls below ``ROULETTE_WEIGHT`` goes on only with probability
   weight / ROULETTE_WEIGHT, its weight divided by that probability (Russian roulette).
 """
 
 import numpy as np
 
-from .support.optics import specular_branches
+from .support.optics import choose_branch, specular_branches
 
 ROULETTE_WEIGHT = 0.01      # eye-ray branches lighter than this play Russian roulette
 SPLIT_DEPTH = 3             # specular bounces at which an eye ray follows both branches
@@ -51,7 +55,7 @@ def split_rays(scene, tracer, hits, direction, weight, *, rng):
     weight : (m, 3) float64, their throughput
     parent : (m,) int64, the eye ray (index into ``hits``) each new ray leaves from
     """
-    shiny, hits, reflected, w_r, refracted, w_t = branches(scene, hits, direction)
+    shiny, hits, reflected, w_r, refracted, w_t, _ = branches(scene, hits, direction)
     weight = weight[shiny]
     new_direction = np.concatenate([reflected, refracted])
     new_weight = np.concatenate([weight * w_r, weight * w_t])
@@ -65,18 +69,18 @@ def split_rays(scene, tracer, hits, direction, weight, *, rng):
 def one_branch_rays(scene, tracer, hits, direction, weight, *, rng):
     """One ray for each hit on a mirror or glass: the reflected or the refracted one.
 
-    The reflected branch is taken with probability P_r = max(w_r) / (max(w_r) + max(w_t)),
-    the refracted one otherwise, and the weight of the one taken is divided by its
-    probability. Parameters and returns are those of :func:`split_rays`.
+    The reflected branch is taken with probability
+    P_r = max(w_r) / (max(w_r) + max(eta^2 w_t)), by the branches' shares of the flux
+    (:func:`support.optics.choose_branch`), the refracted one otherwise, and the weight
+    of the one taken is divided by its probability. Parameters and returns are those of
+    :func:`split_rays`.
     """
-    shiny, hits, reflected, w_r, refracted, w_t = branches(scene, hits, direction)
-    p_reflected = w_r.max(axis=1)
-    total = p_reflected + w_t.max(axis=1)
-    alive = np.flatnonzero(total > 0)
+    shiny, hits, reflected, w_r, refracted, w_t, eta = branches(scene, hits, direction)
+    alive = np.flatnonzero(np.maximum(w_r, w_t).max(axis=1) > 0.0)
     shiny, hits = shiny[alive], hits.select(alive)
-    p_reflected, total = p_reflected[alive], total[alive]
-    take_reflected = (rng.random(len(alive)) * total < p_reflected)[:, None]
-    probability = np.where(take_reflected[:, 0], p_reflected, total - p_reflected) / total
+    take_reflected, probability = choose_branch(w_r[alive], w_t[alive], eta[alive],
+                                                rng.random(len(alive)))
+    take_reflected = take_reflected[:, None]
     new_direction = np.where(take_reflected, reflected[alive], refracted[alive])
     new_weight = (weight[shiny] * np.where(take_reflected, w_r[alive], w_t[alive])
                   / probability[:, None])
@@ -87,7 +91,8 @@ def one_branch_rays(scene, tracer, hits, direction, weight, *, rng):
 
 def branches(scene, hits, direction):
     """The hits on mirrors and glass (their indices ``shiny`` and :class:`Hits`) and their
-    two branches: reflected (m, 3), w_r (m, 3), refracted (m, 3), w_t (m, 3)."""
+    two branches: reflected (m, 3), w_r (m, 3), refracted (m, 3), w_t (m, 3), and the
+    refraction's eta (m,)."""
     shiny = np.flatnonzero(scene.specular_material[hits.material])
     hits = hits.select(shiny)
     material = hits.material

@@ -135,16 +135,17 @@ def test_radiance_weights_through_a_slab_cancel_the_eta_squares(optics):
     normal = np.repeat(UP, len(theta), axis=0)
     zero, one = np.zeros((len(theta), 3)), np.ones((len(theta), 3))
     ior = np.full(len(theta), 1.5)
-    _, w_r, refracted, w_t = optics.specular_branches(direction, normal, normal, zero, one,
-                                                      ior)
+    _, w_r, refracted, w_t, eta = optics.specular_branches(direction, normal, normal, zero,
+                                                           one, ior)
     f = optics.fresnel_dielectric(np.cos(np.radians(theta)), 1.5)
     assert np.allclose(w_t[:, 0], (1 - f) / 1.5**2, atol=1e-12)
     assert np.allclose(w_r[:, 0], f, atol=1e-12)
     # leave through a parallel face: the same normal (outward is now -z, below)
-    _, _, out, w_t_out = optics.specular_branches(refracted, -normal, -normal, zero, one,
-                                                  ior)
+    _, _, out, w_t_out, eta_out = optics.specular_branches(refracted, -normal, -normal,
+                                                           zero, one, ior)
     assert np.allclose(w_t[:, 0] * w_t_out[:, 0], (1 - f) ** 2, atol=1e-12)
     assert np.allclose(out, direction, atol=1e-12)
+    assert np.allclose(eta, 1.5, rtol=1e-15) and np.allclose(eta_out, 1 / 1.5, rtol=1e-15)
     assert optics.radiance_scale(1.5) == pytest.approx(1 / 2.25, abs=1e-15)
 
 

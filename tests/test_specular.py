@@ -251,6 +251,40 @@ def test_final_gathering_matches_mitsuba_on_the_cornell_box():
 
 # Eye rays through glass: a bound on the rays they make, and the one-branch choice unbiased
 
+@pytest.mark.step_2B
+def test_one_branch_picks_by_flux_so_rays_leaving_dense_glass_keep_their_weight():
+    # 100,000 eye rays inside a ball of n = 4 meet its surface near normal incidence
+    # (F = 0.36). The reflected branch is taken with probability F, the branches' shares
+    # of the flux (rho_t F against rho_t (1 - F)), within a binomial bound, and each ray
+    # then carries exactly w_r / F = 1 or w_t / (1 - F) = 1/eta^2 = 16: no weight grows
+    # from bounce to bounce. Choosing by the radiance weights (F against 16 (1 - F)) made
+    # the reflection ten times rarer and ten times heavier at every internal bounce.
+    from photonmap.specular import one_branch_rays
+    from photonmap.support.optics import specular_branches
+
+    scene = glass_balls_in_a_mirror_box({"transmission": 1.0, "ior": 4.0})
+    tracer = RayTracer(scene, workers=1)
+    n = 100_000
+    origin = np.tile([0.0, 0.0, 1.0], (n, 1))               # the front ball's centre
+    direction = np.tile([0.0, 0.0, 1.0], (n, 1))
+    hits = tracer.intersect(origin, direction)
+    assert np.all(scene.specular_material[hits.material])
+    material = hits.material
+    reflected, w_r, refracted, w_t, eta = specular_branches(
+        direction, hits.shading_normal, hits.geometric_normal, scene.specular[material],
+        scene.transmission[material], scene.ior[material])
+    fresnel = w_r[0, 0]
+    assert np.allclose(eta, 0.25) and 0.3 < fresnel < 0.4
+    _, new_direction, new_weight, parent = one_branch_rays(
+        scene, tracer, hits, direction, np.ones((n, 3)), rng=np.random.default_rng(5))
+    took_reflected = np.all(np.isclose(new_direction, reflected[parent]), axis=1)
+    assert np.all(took_reflected | np.all(np.isclose(new_direction, refracted[parent]),
+                                          axis=1))
+    assert abs(took_reflected.sum() - n * fresnel) < binomial_bound(n, fresnel)
+    assert np.allclose(new_weight[took_reflected], 1.0, rtol=1e-12)
+    assert np.allclose(new_weight[~took_reflected], 16.0, rtol=1e-12)
+
+
 def glass_balls_in_a_mirror_box(ball):
     """Two balls in a row, of the material table ``ball``, inside a mirror cube (rho_s 0.95)
     with the camera: every branch of an eye ray stays in the box and meets glass again."""
@@ -329,7 +363,7 @@ def test_one_branch_keeps_the_expected_weight_of_each_branch():
     _, new_direction, new_weight, parent = one_branch_rays(
         scene, tracer, hits, direction, weight, rng=np.random.default_rng(3))
     material = hits.material[:1]
-    reflected, w_r, refracted, w_t = specular_branches(
+    reflected, w_r, refracted, w_t, _ = specular_branches(
         direction[:1], hits.shading_normal[:1], hits.geometric_normal[:1],
         scene.specular[material], scene.transmission[material], scene.ior[material])
     took_reflected = np.all(np.isclose(new_direction, reflected), axis=1)

@@ -190,9 +190,38 @@ def specular_branches(direction, shading_normal, geometric_normal, specular, tra
     reflected_weight : (n, 3) float64
     refracted : (n, 3) float64, unit directions
     refracted_weight : (n, 3) float64, zero under total internal reflection
+    eta : (n,) float64, n_t / n_i of the refracted ray
     """
     reflected, refracted, fresnel, eta = dielectric_interface(direction, shading_normal,
                                                               geometric_normal, ior)
     reflected_weight = specular + transmission * fresnel[:, None]
     refracted_weight = transmission * ((1.0 - fresnel) * radiance_scale(eta))[:, None]
-    return reflected, reflected_weight, refracted, refracted_weight
+    return reflected, reflected_weight, refracted, refracted_weight, eta
+
+
+def choose_branch(reflected_weight, refracted_weight, eta, u):
+    """Which branch of :func:`specular_branches` a ray goes on along, where it follows one.
+
+    The reflected one where ``u * (max(w_r) + max(eta^2 w_t)) < max(w_r)``: each with its
+    share of the *flux*, rho_s + rho_t F against rho_t (1 - F), not of the radiance
+    weights, whose 1/eta^2 (16 for a ray leaving glass of n = 4) has nothing to do with
+    where the light goes and would make the internal reflection up to 16 times rarer and
+    heavier at each bounce.
+
+    Parameters
+    ----------
+    reflected_weight, refracted_weight : (n, 3) float64, w_r and w_t
+    eta : (n,) float64, n_t / n_i of the refraction
+    u : (n,) float64, uniform in [0, 1)
+
+    Returns
+    -------
+    reflected : (n,) bool, the reflected branch is taken
+    probability : (n,) float64, of the branch taken; 0 where neither carries anything
+    """
+    p_reflected = reflected_weight.max(axis=1)
+    total = p_reflected + refracted_weight.max(axis=1) * eta ** 2
+    reflected = u * total < p_reflected
+    probability = (np.where(reflected, p_reflected, total - p_reflected)
+                   / np.where(total > 0.0, total, 1.0))
+    return reflected, probability
