@@ -229,5 +229,6 @@ def channel_max(colour):
 
 
 def take(array, index):
-    """The rows ``index`` of ``array``: ``array[index]``, several times faster (np.take)."""
-    return np.take(array, index, axis=0)
+    """The rows ``index`` of ``array``: ``array[index]``, several times faster (the
+    array's own ``take``, which skips the few microseconds of np.take's Python wrapper)."""
+    return array.take(index, axis=0)
