@@ -2,8 +2,9 @@
 
 Prints, with the machine it ran on and its load: the photon pass's photons per second
 (emit + scatter, records packed: ``passes.photon_pass``) beside Embree's own rays per
-second measured in the same run on the same number of threads (the pass's first rays,
-straight into ``embreex``), their ratio (the aim: at least 0.09 photons per Embree ray),
+second on the same number of threads (the pass's first rays, straight into
+``embreex``), the two timed in turn three times in the same run and the best of each
+kept, their ratio (the aim: at least 0.09 photons per Embree ray),
 the share of the pass spent in Embree (the rays the pass traced at Embree's own rate)
 and in NumPy glue (the rest; the aim: at most 35%), the kd-tree build time, bytes per
 photon, the seconds of each render pass at 256x256, and the relative MSE against the
@@ -72,21 +73,28 @@ def embree_rays_per_second(scene, count, workers, repeats=3):
     return count / wall, count / cpu
 
 
-def photon_pass_figures(scene, count, workers):
-    """The photon pass beside Embree's own ray rate, in the same run. The workers are
-    started (and their ray tracers built) by a warm-up pass before the timed one; CPU
+def photon_pass_figures(scene, count, workers, repeats=3):
+    """The photon pass beside Embree's own ray rate, in the same run: each is measured
+    ``repeats`` times, in turn (Embree, then the pass), and the best of each is kept, so
+    that a slow moment of the machine counts against neither alone. The workers are
+    started (and their ray tracers built) by a warm-up pass before the timed ones; CPU
     seconds are this process's, so they are printed for one worker only."""
-    embree, embree_cpu = embree_rays_per_second(scene, count, workers)
+    embree = embree_cpu = 0.0
+    seconds = cpu = np.inf
     with open_workers(workers) as opened:
         photon_pass(scene, min(count, 200_000), seed=0, workers=opened)     # warm up
-        start, cpu = time.perf_counter(), time.process_time()
-        photons, stats = photon_pass(scene, count, seed=1, workers=opened)
-        seconds, cpu = time.perf_counter() - start, time.process_time() - cpu
+        for _ in range(repeats):
+            rate, rate_cpu = embree_rays_per_second(scene, count, workers, repeats=1)
+            embree, embree_cpu = max(embree, rate), max(embree_cpu, rate_cpu)
+            start, start_cpu = time.perf_counter(), time.process_time()
+            photons, stats = photon_pass(scene, count, seed=1, workers=opened)
+            seconds = min(seconds, time.perf_counter() - start)
+            cpu = min(cpu, time.process_time() - start_cpu)
     rays = stats.emitted + stats.diffuse + stats.specular + stats.refracted
-    print(f"photon pass ({opened}): {count:,} photons in {seconds:.2f} s = "
-          f"{count / seconds:,.0f} photons/s, {stats.stored:,} stored, {rays:,} rays traced "
-          f"({rays / count:.2f} a photon)")
-    print(f"  Embree alone, same run, {workers} thread{'s' if workers > 1 else ''}: "
+    print(f"photon pass ({opened}, the best of {repeats}): {count:,} photons in "
+          f"{seconds:.2f} s = {count / seconds:,.0f} photons/s, {stats.stored:,} stored, "
+          f"{rays:,} rays traced ({rays / count:.2f} a photon)")
+    print(f"  Embree alone, timed in turn with it, {workers} thread{'s' if workers > 1 else ''}: "
           f"{embree:,.0f} rays/s; photons/s over Embree rays/s = "
           f"{count / seconds / embree:.3f} (aim >= 0.09)")
     if workers == 1:
