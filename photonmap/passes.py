@@ -13,7 +13,8 @@ packing the chunk's records at once (44 bytes a photon instead of 98), so a pass
 holds millions of float64 records. The chunks run through :func:`support.parallel.run_tasks`
 (threads, processes or a cluster: the steps never see which) and their results are joined
 in chunk order, so the same seed gives the same photons, bit for bit, however many
-workers run them. :meth:`store.PhotonMap.from_packed` then builds the kd-tree.
+workers run them. :meth:`store.PhotonMap.from_packed` makes the map; its kd-tree is built
+here, once, where the rendering pass will look photons up (texels need none).
 
 :func:`build_maps` runs a render's pass 1 as its plan says: the global map (and its
 irradiance texels, for final gathering) and the caustic map.
@@ -194,7 +195,9 @@ def caustic_pass(scene, count, *, seed, max_bounces=DEFAULT_MAX_BOUNCES, workers
                          photons.power.astype(np.float64).sum(axis=0))
     if len(photons) == 0:
         return None, stats
-    return PhotonMap.from_packed(photons), stats
+    caustic_map = PhotonMap.from_packed(photons)
+    caustic_map.tree                # built here, once, not by every worker that reads it
+    return caustic_map, stats
 
 
 # The maps a render looks up: the global map, its texels, the caustic map
@@ -239,12 +242,16 @@ def build_maps(context, settings, plan, timer, seeds, progress, workers):
             photons, stats = photon_pass(scene, settings.photons, seed=seeds[0],
                                                 max_bounces=settings.max_bounces,
                                                 workers=workers, progress=bar, tracer=tracer)
-        with timer("store (kd-tree)"):
+        looked_up = not plan.final_gathering      # texels need no kd-tree over the map
+        with timer("store (kd-tree)" if looked_up else "store"):
             keep = np.isin(photons.path, plan.map_paths) & (
                 photons.bounces >= plan.map_min_bounces)
             global_map = PhotonMap.from_packed(photons, None if keep.all() else keep)
+            if looked_up:
+                global_map.tree         # built here, once, not by every worker that reads it
             if plan.caustics_from_global_map:
                 global_caustics = PhotonMap.from_packed(photons, photons.path == CAUSTIC)
+                global_caustics.tree
             del photons
         built.update(global_map=global_map, photon_stats=stats)
         report.append(f"photons stored: {stats.stored:,} ({len(global_map):,} in the map "

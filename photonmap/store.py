@@ -27,7 +27,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 FIELDS = ("position", "direction", "power", "normal", "bounces", "path")
 SAVED = ("position", "direction_code", "power", "normal_code", "bounces", "path")
@@ -113,9 +112,8 @@ def as_code(vector):
 class PackedPhotons:
     """Stored photons in the map's layout, 44 bytes each (float64 records take 98).
 
-    The photon pass packs each chunk's records as soon as it is traced
-    (:func:`pack_records`); the chunks, joined in order, become a :class:`PhotonMap`
-    without another copy.
+    Each chunk's records are packed as soon as it is traced (:func:`pack_records`); the
+    chunks, joined in order, become a :class:`PhotonMap` without another copy.
 
     Attributes
     ----------
@@ -181,7 +179,7 @@ class PhotonMap:
     ----------
     position, direction, power, normal, bounces, path : as below (direction and normal as
         float unit vectors or their int8 codes; position is taken, not copied)
-    tree : cKDTree over ``position``, or None to build one
+    tree : cKDTree over ``position``, or None to build one when it is first used
 
     Attributes
     ----------
@@ -193,18 +191,15 @@ class PhotonMap:
         ``normal_code`` (n, 3) int8 on each access; :meth:`normal_of` decodes some rows
     bounces : (n,) uint8, surface hits before this one (0: straight from the light)
     path : (n,) uint8, scatter.DIRECT, CAUSTIC or INDIRECT
-    tree : scipy.spatial.cKDTree over ``position``; None for an empty map
+    tree : scipy.spatial.cKDTree over ``position``, built on first use (a render that
+        reads irradiance off texels never needs one); None for an empty map
     """
 
     def __init__(self, position, direction, power, normal, bounces, path, tree=None):
-        if tree is None:
-            position = np.ascontiguousarray(position, dtype=np.float64).reshape(-1, 3)
-            tree = build_tree(position)
-        else:
-            position = tree.data
+        position = tree.data if tree is not None else np.ascontiguousarray(
+            position, dtype=np.float64).reshape(-1, 3)
         position.flags.writeable = False          # moving photons would break the tree
-        self.position = position
-        self.tree = tree
+        self.position, self._tree = position, tree
         self.direction_code = as_code(direction)
         self.normal_code = as_code(normal)
         self.power = np.asarray(power, dtype=np.float32).reshape(-1, 3)
@@ -213,6 +208,11 @@ class PhotonMap:
 
     def __len__(self):
         return len(self.position)
+
+    @property
+    def tree(self):
+        self._tree = build_tree(self.position) if self._tree is None else self._tree
+        return self._tree
 
     def __repr__(self):
         return f"PhotonMap({len(self):,} photons, {self.bytes_per_photon()[2]:.1f} B each)"
@@ -256,7 +256,7 @@ class PhotonMap:
     def tree_bytes(self):
         """Bytes cKDTree keeps: its float64 points (the map's positions), its index array
         and its nodes."""
-        if self.tree is None or len(self) == 0:
+        if len(self) == 0:
             return 0
         return self.tree.data.nbytes + self.tree.indices.nbytes + self.tree.size * NODE_BYTES
 
@@ -281,10 +281,8 @@ class PhotonMap:
     def load(path):
         """Read a map written by :meth:`save` (or one with float direction and normal)."""
         with np.load(Path(path)) as data:
-            names = {f: f for f in FIELDS}
-            for name in ("direction", "normal"):
-                if f"{name}_code" in data.files:
-                    names[name] = f"{name}_code"
+            # direction and normal as int8 codes where the file has them, else as floats
+            names = {f: f"{f}_code" if f"{f}_code" in data.files else f for f in FIELDS}
             missing = [names[f] for f in FIELDS if names[f] not in data.files]
             if missing:
                 raise ValueError(f"{path}: not a photon map: missing {', '.join(missing)}")
@@ -293,7 +291,9 @@ class PhotonMap:
 
 # Assignment 1C.4
 def build_tree(position):
-    """A cKDTree over (n, 3) float64 positions, sharing their array; None if empty."""
+    """A ``scipy.spatial.cKDTree`` over (n, 3) float64 positions, sharing their array;
+    None if empty. It is imported here: that takes 0.4-0.9 s, and texels need no tree."""
+    from scipy.spatial import cKDTree
     if len(position) == 0:
         return None
     return cKDTree(position, leafsize=LEAF_SIZE, balanced_tree=False, compact_nodes=False,

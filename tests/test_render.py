@@ -8,6 +8,8 @@
   exactly what a 64x64 jittered render estimates.
 """
 
+import sys
+
 import numpy as np
 import pytest
 
@@ -124,7 +126,23 @@ def test_timings_and_plan_are_kept_on_the_result():
     # the scene's defaults gather finally, and the plan and the timings say so
     gathered = render(scene, RenderSettings.for_scene(scene, **small))
     assert {"precompute irradiance", "final gathering"} <= set(gathered.timings)
+    # texels need no kd-tree over the global map: none is built, and the timing says so
+    assert "store" in gathered.timings and "store (kd-tree)" not in gathered.timings
     assert any(line.startswith("final gathering") for line in gathered.plan)
+
+
+def test_a_render_from_texels_never_imports_scipy_spatial():
+    # Importing scipy.spatial takes 0.4-0.9 s here; render cornell reads the global map's
+    # irradiance off texels and has no use for a kd-tree (store.build_tree imports it).
+    import subprocess
+
+    code = ("import sys; from photonmap import RenderSettings, load_scene, render; "
+            "scene = load_scene('cornell'); render(scene, RenderSettings.for_scene(scene, "
+            "photons=5000, spp=1, width=8, height=8, workers=1)); "
+            "print('scipy.spatial' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    assert out.strip() == "False"
 
 
 def smooth_icosahedron():
