@@ -251,7 +251,7 @@ def build_maps(context, settings, plan, timer, seeds, progress, workers):
                 global_map.tree         # built here, once, not by every worker that reads it
             if plan.caustics_from_global_map:
                 global_caustics = PhotonMap.from_packed(photons, photons.path == CAUSTIC)
-                global_caustics.tree
+                global_caustics.tree    # the same
             del photons
         built.update(global_map=global_map, photon_stats=stats)
         report.append(f"photons stored: {stats.stored:,} ({len(global_map):,} in the map "

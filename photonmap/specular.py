@@ -21,10 +21,10 @@ Beyond the lecture, two ways to keep the number of rays bounded, both unbiased:
   ``rho_s + rho_t F`` and ``rho_t (1 - F)`` (:func:`support.optics.choose_branch`).
   Choosing by the radiance weights instead, whose 1/eta^2 is 16 for a ray leaving glass
   of n = 4, gave single pixels at 31-35 times the radiance of the white furnace in
-  ``tests/test_stability.py``. So an eye ray makes at most 2^SPLIT_DEPTH = 8 rays at any depth, and at most
-  ``1 + 2 + 4 + 8 (max_depth - 2)`` in all (71 at max_depth 10), where splitting at
-  every bounce could make 2^max_depth at the last. The first three bounces, where
-  nearly all of the light through glass is, are followed exactly;
+  ``tests/test_stability.py``. So an eye ray makes at most 2^SPLIT_DEPTH = 8 rays at
+  any depth, and at most ``1 + 2 + 4 + 8 (max_depth - 2)`` in all (71 at max_depth 10),
+  where splitting at every bounce could make 2^max_depth at the last. The first three
+  bounces, where nearly all of the light through glass is, are followed exactly;
 - a branch whose weight falls below ``ROULETTE_WEIGHT`` goes on only with probability
   weight / ROULETTE_WEIGHT, its weight divided by that probability (Russian roulette).
 """
