@@ -227,12 +227,12 @@ def follow_eye_rays(context, origin, direction, pixel, lookup, components, timer
         components.add("emitted", through_specular, pixel, weight * emitted)
 
         # The diffuse part: direct light, caustics and indirect light
-        side = np.where(entering, 1.0, -1.0)[:, None]     # both normals towards the eye
         rho_d = scene.diffuse[hits.material]
         diffuse = np.flatnonzero(rho_d.max(axis=1) > 0)
         if len(diffuse):
-            points = ShadingPoints(hits.select(diffuse), (side * hits.shading_normal)[diffuse],
-                                   (side * hits.geometric_normal)[diffuse], rho_d[diffuse],
+            shaded = hits.select(diffuse)
+            shading, geometric = shaded.facing(direction[diffuse])   # towards the eye
+            points = ShadingPoints(shaded, shading, geometric, rho_d[diffuse],
                                    weight[diffuse], pixel[diffuse], lookup[diffuse],
                                    through_specular)
             shade_diffuse(context, points, components, timer, rng=rng)
