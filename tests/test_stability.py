@@ -372,8 +372,9 @@ def test_lossless_glass_is_invisible_in_a_white_furnace(tmp_path, ior):
     within 3%. Measured over seeds 1-8 at each index: the image mean is off by at most
     0.1%, with a spread (sd) of at most 0.34%; the ball's by at most 0.2%, spread 0.65%:
     each bound is more than 4 sd away. Final gathering makes the test this sharp: looked up
-    directly, the ~100 pixels on the ball see the global map through a lens, at a few
-    dozen photon neighbourhoods, and their mean spreads by 4% at n = 1.33."""
+    directly, the mean of the ~100 pixels on the ball spreads by 2% (sd 0.040) at
+    n = 1.33 and by 1.2% at n = 1.0001, for the pixels share photon neighbourhoods and
+    their noise does not average away."""
     scene = white_furnace(tmp_path, ior)
     result = render(scene, RenderSettings(photons=20_000, k=50, spp=4, gather_rays=32,
                                           caustic_photons=20_000, seed=1, workers=2))
