@@ -18,12 +18,14 @@ Prints, with the machine and its load:
     python benchmarks/parallel.py                  # all of it (about 5 minutes on 2 cores)
     python benchmarks/parallel.py --skip-render    # without the full renders
 
-The machine is shared: the load (1-minute average) is printed before each part. Linux
+The machine is shared: the load (1-minute average) is printed before each part, with a
+warning where processes of other sessions used more than half a core in the half second
+before (the load counts this benchmark's own processes too). Linux
 shares the CPU between sessions (``/proc/sys/kernel/sched_autogroup_enabled``: each
 session is one group), so while other sessions keep the cores busy, 2 processes of this
 session get no more CPU than 1 did, and the speed-up shows only on an idle machine:
 measured here under load 4.5, 8 photon chunks took 1.23 s of CPU in 3.1 s on 1 worker
-and 1.26 s of CPU in 3.6-3.8 s on 2 processes. Run it when the load is below 1.
+and 1.26 s of CPU in 3.6-3.8 s on 2 processes. Run it when no warning shows.
 """
 
 import argparse
@@ -61,9 +63,37 @@ def machine():
 
 
 def load():
-    busy = os.getloadavg()[0]
-    warning = "; busy: other sessions share the CPU" if busy > 1.0 else ""
-    return f"load {busy:.1f} on {os.cpu_count()} cores{warning}"
+    """The load average, and a warning where other sessions are using the CPU. The load
+    average counts this benchmark's own processes too, so the warning goes by what the
+    processes outside this session used over half a second instead."""
+    others = cores_used_by_other_sessions()
+    warning = (f"; busy: other sessions used {others:.1f} cores"
+               if others is not None and others > 0.5 else "")
+    return f"load {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores{warning}"
+
+
+def cores_used_by_other_sessions(seconds=0.5):
+    """Cores' worth of CPU that processes outside this session used over ``seconds``,
+    from /proc (None where there is no /proc)."""
+    session = os.getsid(0)
+
+    def ticks():
+        total = 0
+        for name in filter(str.isdigit, os.listdir("/proc")):
+            try:
+                with open(f"/proc/{name}/stat") as file:
+                    fields = file.read().rsplit(")", 1)[1].split()   # after the name
+            except OSError:                      # gone meanwhile
+                continue
+            if int(fields[3]) != session:        # session, then utime and stime below
+                total += int(fields[11]) + int(fields[12])
+        return total
+
+    if not os.path.isdir("/proc"):
+        return None
+    start = ticks()
+    time.sleep(seconds)
+    return (ticks() - start) / os.sysconf("SC_CLK_TCK") / seconds
 
 
 # Tasks (module level: the workers import them by name)
