@@ -22,7 +22,7 @@ from photonmap.measure.progressive import (PixelStatistics, ProgressiveSettings,
                                            update_statistics)
 from photonmap.measure.pixel_samples import sobol_point, sobol_point_2d
 from photonmap.measure.visible_points import (SLAB, PixelPass, VisiblePoints, gather_photons,
-                                              pass_jitter)
+                                              pass_jitter, pixel_shifts_of_run)
 from photonmap.scene import scene_from_dict
 from photonmap.support.trace import RayTracer
 
@@ -56,7 +56,8 @@ def test_each_pass_places_its_eye_rays_uniformly():
 
     camera = load_scene("cornell").camera.resized(256, 256)
     for number in (0, 5):
-        jitter = pass_jitter(np.random.SeedSequence(4), camera, number)
+        shift = pixel_shifts_of_run(np.random.SeedSequence(4), camera.width * camera.height)
+        jitter = pass_jitter(shift, number)
         assert jitter.shape == (65536, 2) and jitter.min() >= 0.0 and jitter.max() < 1.0
         cell = np.floor(jitter * 8).astype(int)
         counts = np.bincount(cell[:, 0] * 8 + cell[:, 1], minlength=64)

@@ -84,7 +84,8 @@ from ..support.parallel import PassContext, open_workers, run_tasks, worker_coun
 from ..support.progress import Timer, progress_bar
 from ..support.trace import RayTracer
 from .eye_paths import Materials
-from .visible_points import COVERAGE_PROBES, PixelPass, pixel_task, trace_visible_points
+from .visible_points import (COVERAGE_PROBES, PixelPass, pixel_shifts_of_run, pixel_task,
+                             trace_visible_points)
 
 DEFAULT_ALPHA = 2.0 / 3.0
 EYE_CHUNK = 1 << 14          # pixels per eye task: the unit of seeding of the eye rays
@@ -300,7 +301,8 @@ def progressive_passes(scene, settings, *, tracer=None, timer=None):
     with open_workers(settings.workers) as workers:
         # The tasks read the settings as numbers: open workers stay here
         context = PassContext(
-            scene, camera=camera, materials=Materials.of(scene), shift_seed=shift_seed,
+            scene, camera=camera, materials=Materials.of(scene),
+            pixel_shift=pixel_shifts_of_run(shift_seed, camera.width * camera.height),
             settings=replace(settings, workers=worker_count(workers)),
         ).with_tracer(tracer or RayTracer(scene, workers=1))
         for number in range(settings.passes):

@@ -276,9 +276,10 @@ def pixel_task(context, chunk):
     """Task: the visible points of pixels ``first:stop`` and the pass's photons within
     their radii; ``chunk = (first, stop, seed, number)``, ``number`` the pass's.
 
-    ``context`` holds ``camera``, ``materials``, ``settings``, ``shift_seed`` (the run's
-    SeedSequence of the pixels' shifts), ``radius`` (every pixel's R_i) and the pass's
-    photons: ``photon_tree`` (a cKDTree), ``photon_normal``, ``photon_power``.
+    ``context`` holds ``camera``, ``materials``, ``settings``, ``pixel_shift`` (every
+    pixel's random shift, (pixels, 2), drawn once for the run), ``radius`` (every pixel's
+    R_i) and the pass's photons: ``photon_tree`` (a cKDTree), ``photon_normal``,
+    ``photon_power``.
     """
     first, stop, seed, number = chunk
     settings, rng = context.settings, np.random.default_rng(seed)
@@ -286,7 +287,7 @@ def pixel_task(context, chunk):
         context.scene, context.tracer, context.camera, np.arange(first, stop),
         context.materials, rng=rng, shadow_rays=settings.shadow_rays,
         max_depth=settings.max_depth,
-        jitter=pass_jitter(context.shift_seed, context.camera, number)[first:stop])
+        jitter=pass_jitter(context.pixel_shift[first:stop], number))
     radius = np.take(context.radius, points.pixel)
     coverage = disc_coverage(context.tracer, points, radius,
                              normal_cos=settings.normal_cos, rng=rng)
@@ -296,16 +297,22 @@ def pixel_task(context, chunk):
     return PixelPass(points.pixel, count, points.weight * flux, coverage, direct)
 
 
-def pass_jitter(shift_seed, camera, number):
+def pass_jitter(pixel_shift, number):
     """Where pass ``number`` puts each pixel's eye ray: (pixels, 2) in [0, 1).
 
     Point ``number`` of the 2-dimensional Sobol sequence
-    (``pixel_samples.sobol_point_2d``), shifted by each pixel's own random shift (drawn
-    from ``shift_seed``, the same in every pass): over the passes a pixel's eye rays
-    spread evenly over it instead of clumping, as the path tracer's samples do
-    (``pixel_samples``). Each pass's ray is still uniform in its pixel, so the estimate
-    is what it was; only the mean over the passes is less noisy, most of all where a
-    pixel straddles an edge, the light's above all.
+    (``pixel_samples.sobol_point_2d``), shifted by each pixel's own random shift
+    ``pixel_shift`` (pixels, 2), the same in every pass (:func:`pixel_shifts_of_run`):
+    over the passes a pixel's eye rays spread evenly over it instead of clumping, as the
+    path tracer's samples do (``pixel_samples``). Each pass's ray is still uniform in its
+    pixel, so the estimate is what it was; only the mean over the passes is less noisy,
+    most of all where a pixel straddles an edge, the light's above all.
     """
-    shift = pixel_shifts(shift_seed, camera.width * camera.height)[:, :2]
-    return rotated(sobol_point_2d(number), shift)
+    return rotated(sobol_point_2d(number), pixel_shift)
+
+
+def pixel_shifts_of_run(shift_seed, pixels):
+    """The pixels' shifts of :func:`pass_jitter`, (pixels, 2), drawn from ``shift_seed``
+    (a SeedSequence) once for the whole run: the first two dimensions of
+    ``pixel_samples.pixel_shifts``."""
+    return pixel_shifts(shift_seed, pixels)[:, :2]
