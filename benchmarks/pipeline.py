@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 import scipy
+import scipy.spatial     # imported before the kd-tree build is timed (0.4-0.9 s on its own)
 
 from photonmap import RenderSettings, load_scene, render
 from photonmap.support.image import relative_mse
@@ -128,6 +129,7 @@ def main():
                                   arguments.photon_workers or arguments.workers)
     start = time.perf_counter()
     photon_map = PhotonMap.from_packed(photons)
+    photon_map.tree                       # built on first use: build it here, timed
     seconds = time.perf_counter() - start
     arrays, tree, total = photon_map.bytes_per_photon()
     print(f"store: kd-tree over {len(photon_map):,} photons in {seconds:.2f} s; bytes per "
