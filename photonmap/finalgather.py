@@ -51,7 +51,7 @@ import numpy as np
 from .store import decode_unit
 from .support.optics import choose_branch, facing, specular_branches
 from .support.parallel import PassContext, run_tasks
-from .support.sampling import diffuse_bounce, dot
+from .support.sampling import diffuse_bounce, dot, take
 from .support.texels import TexelGrid
 from .support.trace import offset_origin
 
@@ -89,7 +89,8 @@ class IrradianceTexels:
         """What rays that met ``triangle`` (n,) int (-1: a miss) at barycentrics (u, v),
         arriving at ``side`` (n,) (0 or 1), read: (n, 3) float64 [W / (m^2 sr)]; 0 for
         misses and for triangles without texels."""
-        return self.radiance[self.grid.texel(triangle, u, v), side]
+        texel = self.grid.texel(triangle, u, v)                          # (n,) int64
+        return take(self.radiance.reshape(-1, 3), 2 * texel + side)    # rows (texel, side)
 
 
 def drop_photons(tracer, position, normal):
@@ -219,7 +220,7 @@ def final_gather(scene, tracer, texels, hits, normal, reflectance, *, rays, max_
     # Cosine-distributed gather rays, N per point, from just above the surface
     geometric = facing(hits.geometric_normal, -normal)                  # (n, 3)
     point = np.repeat(np.arange(n), rays)                                # (n N,)
-    direction = diffuse_bounce(normal[point], geometric[point],
+    direction = diffuse_bounce(take(normal, point), take(geometric, point),
                                stratified_square(n, rays, rng=rng).reshape(-1, 2))
     origin = np.repeat(offset_origin(hits.position, geometric, geometric, tracer.epsilon),
                        rays, axis=0)                                     # (n N, 3)
@@ -230,7 +231,7 @@ def final_gather(scene, tracer, texels, hits, normal, reflectance, *, rays, max_
     for depth in range(max_depth + 1):
         triangle, u, v, distance = tracer.nearest_triangles(origin, direction)
         safe = np.where(triangle >= 0, triangle, 0)
-        side = (dot(direction, tracer.geometric_normal[safe]) > 0.0).astype(np.int64)
+        side = (dot(direction, take(tracer.geometric_normal, safe)) > 0.0).astype(np.int64)
 
         # The precomputed radiance of the diffuse surfaces the gather rays meet
         radiance = weight * texels.radiance_at(triangle, u, v, side)

@@ -49,7 +49,7 @@ from .specular import SPLIT_DEPTH, one_branch_rays, split_rays
 from .support.image import check_finite
 from .support.parallel import PassContext, open_workers, run_tasks, worker_count
 from .support.progress import Timer, progress_bar
-from .support.sampling import dot
+from .support.sampling import channel_max, dot, take
 from .support.trace import RayTracer
 
 # Pixels per chunk of the rendering pass (all their samples): 32 tiles at 256x256, so
@@ -217,23 +217,23 @@ def follow_eye_rays(context, origin, direction, pixel, lookup, components, timer
         index = np.flatnonzero(hits.hit)
         if len(index) == 0:
             break
-        hits, direction = hits.select(index), direction[index]
-        weight, pixel, lookup = weight[index], pixel[index], lookup[index]
+        hits, direction = hits.select(index), take(direction, index)
+        weight, pixel, lookup = take(weight, index), pixel[index], lookup[index]
         through_specular = depth > 0
 
         # Emitters show their radiance, on the side they emit to
         entering = dot(direction, hits.geometric_normal) < 0.0
-        emitted = np.where(entering[:, None], scene.emission[hits.material], 0.0)
+        emitted = np.where(entering[:, None], take(scene.emission, hits.material), 0.0)
         components.add("emitted", through_specular, pixel, weight * emitted)
 
         # The diffuse part: direct light, caustics and indirect light
-        rho_d = scene.diffuse[hits.material]
-        diffuse = np.flatnonzero(rho_d.max(axis=1) > 0)
+        rho_d = take(scene.diffuse, hits.material)
+        diffuse = np.flatnonzero(channel_max(rho_d) > 0)
         if len(diffuse):
             shaded = hits.select(diffuse)
-            shading, geometric = shaded.facing(direction[diffuse])   # towards the eye
-            points = ShadingPoints(shaded, shading, geometric, rho_d[diffuse],
-                                   weight[diffuse], pixel[diffuse], lookup[diffuse],
+            shading, geometric = shaded.facing(take(direction, diffuse))   # to the eye
+            points = ShadingPoints(shaded, shading, geometric, take(rho_d, diffuse),
+                                   take(weight, diffuse), pixel[diffuse], lookup[diffuse],
                                    through_specular)
             shade_diffuse(context, points, components, timer, rng=rng)
 

@@ -93,7 +93,7 @@ class TexelGrid:
         barycentrics u, v. Returns (n,) int64; T (the blank) for misses and for triangles
         without texels."""
         row = np.where(triangle >= 0, triangle, len(self.subdivisions) - 1)
-        return self.first[row] + texel_index(self.subdivisions[row], u, v)
+        return np.take(self.first, row) + texel_index(np.take(self.subdivisions, row), u, v)
 
     def centroids(self, scene):
         """The centre of each texel (T, 3) [m], on its triangle."""
