@@ -2,7 +2,8 @@
 chunk's result is the same, bit for bit, and comes back in chunk order.
 
 What is checked (support/parallel.py):
-- results in chunk order, whatever order the chunks finish in; ``progress`` once a chunk;
+- results in chunk order, whatever order the chunks finish in; ``progress`` once a chunk,
+  as it finishes;
 - the pass's shared data reaches each worker once per pass (one object per worker during
   a pass), and each worker builds one ray tracer for all the passes of one set of workers;
 - a task's error reaches the caller as itself (a SceneError too);
@@ -47,6 +48,12 @@ def square_later(context, chunk):
     """chunk**2 + offset, the early chunks finishing last."""
     time.sleep(0.02 * (4 - chunk % 4))
     return chunk * chunk + context.offset
+
+
+def last_chunk_slow(context, chunk):
+    """Chunk 0 at once, chunk 1 after two seconds."""
+    time.sleep(2.0 * chunk)
+    return chunk
 
 
 def who_runs(context, chunk):
@@ -99,6 +106,20 @@ def test_results_in_chunk_order_with_progress(cornell, workers):
                           progress=finished.append)
     assert results == [c * c + 7 for c in chunks]
     assert sorted(finished) == chunks
+
+
+@pytest.mark.parametrize("kind", ["processes", "dask"])
+def test_progress_is_told_as_each_chunk_finishes(cornell, processes, dask_threads, kind):
+    # Chunk 0 finishes two seconds before chunk 1: progress must hear of it then, not
+    # when the pass ends (the command line's progress bar would stand still)
+    workers = {"processes": processes, "dask": dask_threads}[kind]
+    told = {}
+    start = time.perf_counter()
+    workers.run(last_chunk_slow, PassContext(cornell), [0, 1],
+                progress=lambda chunk: told.setdefault(chunk, time.perf_counter()))
+    end = time.perf_counter()
+    assert sorted(told) == [0, 1]
+    assert end - told[0] > 1.0, f"chunk 0 told {end - told[0]:.2f} s before the end"
 
 
 def test_shared_data_once_per_worker_per_pass_and_one_tracer_per_worker(cornell,

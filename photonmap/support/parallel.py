@@ -40,7 +40,7 @@ queries a kd-tree passes ``workers=1``; the parallelism is the workers.
 
 import numbers
 import threading
-from concurrent.futures import FIRST_EXCEPTION, wait
+from concurrent.futures import FIRST_COMPLETED, wait
 from contextlib import contextmanager
 
 
@@ -148,7 +148,9 @@ def in_chunk_order(futures, chunks, progress):
     chunk_of = dict(zip(futures, chunks))
     waiting = set(futures)
     while waiting:
-        done, waiting = wait(waiting, return_when=FIRST_EXCEPTION)
+        # woken by each chunk as it finishes (FIRST_EXCEPTION would wait for all of them
+        # unless one fails, and the progress bar would stand still until the end)
+        done, waiting = wait(waiting, return_when=FIRST_COMPLETED)
         for future in done:
             if future.exception() is not None:
                 for other in waiting:
