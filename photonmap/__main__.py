@@ -25,6 +25,7 @@ This module is the argument table; what each sub-command then does is in
 """
 
 import argparse
+import os
 import sys
 
 from .commands import (command_assignment, command_converge, command_reference,
@@ -245,5 +246,16 @@ def main(argv=None):
         return 2
 
 
+def exit_at_once(status):
+    """Leave with ``status`` once what was printed is out, skipping the interpreter's
+    teardown, which frees every module and object one by one: 50-130 ms after a render
+    (``render cornell --workers 2`` took 3.8-4.2 s in all). By then nothing is left open:
+    the workers, the files and the images were closed as their ``with`` blocks ended.
+    ``python -m photonmap`` leaves this way; ``main()`` itself returns as usual."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0 if status is None else int(status))
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_at_once(main())

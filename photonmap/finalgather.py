@@ -123,11 +123,12 @@ def drop_photons(tracer, position, normal):
 
 
 def drop_task(context, rows):
-    """Task: :func:`drop_photons` on the photons ``rows = (start, stop)`` of the pass's
-    shared ``position`` and ``normal_code`` (the map's own arrays)."""
-    start, stop = rows
-    return drop_photons(context.tracer, context.position[start:stop],
-                        decode_unit(context.normal_code[start:stop]))
+    """Task: :func:`drop_photons` on a chunk of the map's photons, ``rows = (position,
+    normal_code)``: (c, 3) float64 and (c, 3) int8, the chunk's rows of the map's arrays
+    (each chunk carries its own rows: 27 bytes a photon, sent once in all, where the
+    whole map as the pass's shared data went to every worker)."""
+    position, normal_code = rows
+    return drop_photons(context.tracer, position, decode_unit(normal_code))
 
 
 def precompute_irradiance(scene, tracer, photon_map, *, k, workers=1):
@@ -146,11 +147,11 @@ def precompute_irradiance(scene, tracer, photon_map, *, k, workers=1):
     IrradianceTexels
     """
     # Each photon onto its triangle, a chunk of photons at a time
-    chunks = [(start, min(start + PHOTON_CHUNK, len(photon_map)))
-              for start in range(0, max(len(photon_map), 1), PHOTON_CHUNK)]
-    context = PassContext(scene, position=photon_map.position,
-                          normal_code=photon_map.normal_code).with_tracer(tracer)
-    dropped = run_tasks(drop_task, context, chunks, workers=workers)
+    rows = [slice(start, start + PHOTON_CHUNK)
+            for start in range(0, max(len(photon_map), 1), PHOTON_CHUNK)]
+    chunks = [(photon_map.position[part], photon_map.normal_code[part]) for part in rows]
+    dropped = run_tasks(drop_task, PassContext(scene).with_tracer(tracer), chunks,
+                        workers=workers)
     triangle, u, v, side = (np.concatenate(column) for column in zip(*dropped))
     triangle, side = triangle.astype(np.int64), side.astype(np.int64)      # (n,) indices
     u, v = u.astype(np.float64), v.astype(np.float64)                      # (n,) exact
