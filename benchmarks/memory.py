@@ -116,6 +116,7 @@ def main(argv=None):
     before = resident_bytes()
     start = time.perf_counter()
     photon_map = PhotonMap.from_packed(records)
+    photon_map.tree                          # built on first use: here, measured
     build = time.perf_counter() - start
     release_freed_memory()                   # the packing's temporaries are not the map's
     grown = resident_bytes() - before
