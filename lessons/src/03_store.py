@@ -182,15 +182,21 @@ def best_time(function, repeats=3):
     return min(seconds), result
 
 
+def built(subset):
+    """The map with its kd-tree built (a map builds it on first use, so this times it)."""
+    subset.tree
+    return subset
+
+
 sizes = np.array([1_000, 3_000, 10_000, 30_000, 100_000, 200_000])
 brute, build, lookup = [], [], []
 for size in sizes:                              # a loop over six map sizes
     points = np.asarray(photon_map.position[:size])
     seconds, nearest = best_time(lambda: brute_force_nearest(query, points, k))
     brute.append(seconds)
-    seconds, subset = best_time(lambda: store.PhotonMap(
+    seconds, subset = best_time(lambda: built(store.PhotonMap(
         points, photon_map.direction_code[:size], photon_map.power[:size],
-        photon_map.normal_code[:size], photon_map.bounces[:size], photon_map.path[:size]))
+        photon_map.normal_code[:size], photon_map.bounces[:size], photon_map.path[:size])))
     build.append(seconds)
     seconds, (_, found) = best_time(lambda: subset.tree.query(query, k=k, workers=1))
     lookup.append(seconds)
