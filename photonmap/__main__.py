@@ -244,6 +244,11 @@ def main(argv=None):
     except (SceneError, WorkersError) as error:
         print(f"photonmap: error: {error}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        # What reads our output has stopped (`| head`): stop quietly, as Unix tools do,
+        # with what is left to print going nowhere (Python's own advice, signal module)
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
 
 
 def exit_at_once(status):
@@ -252,7 +257,10 @@ def exit_at_once(status):
     (``render cornell --workers 2`` took 3.8-4.2 s in all). By then nothing is left open:
     the workers, the files and the images were closed as their ``with`` blocks ended.
     ``python -m photonmap`` leaves this way; ``main()`` itself returns as usual."""
-    sys.stdout.flush()
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:             # the reader stopped while the last lines waited
+        status = 1
     sys.stderr.flush()
     os._exit(0 if status is None else int(status))
 

@@ -65,6 +65,20 @@ def test_help_explains_every_option(capsys):
         assert option in text
 
 
+def test_a_reader_that_stops_early_gets_no_traceback(tmp_path):
+    # `python -m photonmap render ... | head -1`: the pipe closes before the report is
+    # printed; the command stops quietly (status 1), as Unix tools do
+    process = subprocess.Popen(
+        [sys.executable, "-m", "photonmap", "render", "cornell", "--photons", "2000",
+         "--spp", "1", "--size", "8x8", "--out", "x.png", "--no-progress"],
+        cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    process.stdout.close()                 # nothing reads it: the first print breaks the pipe
+    stderr = process.stderr.read()
+    assert process.wait(timeout=120) == 1
+    assert "Traceback" not in stderr and "BrokenPipeError" not in stderr, stderr
+    assert (tmp_path / "x.png").exists()   # the images were written before the report
+
+
 def test_python_dash_m_from_another_directory(tmp_path):
     completed = subprocess.run(
         [sys.executable, "-m", "photonmap", "render", "cornell", "--photons", "5000",
