@@ -124,9 +124,9 @@ def drop_photons(tracer, position, normal):
 
 def drop_task(context, rows):
     """Task: :func:`drop_photons` on a chunk of the map's photons, ``rows = (position,
-    normal_code)``: (c, 3) float64 and (c, 3) int8, the chunk's rows of the map's arrays
-    (each chunk carries its own rows: 27 bytes a photon, sent once in all, where the
-    whole map as the pass's shared data went to every worker)."""
+    normal_code)``: (c, 3) float64 and (c, 3) int8, the chunk's rows of the map's arrays.
+    Each chunk carries its own rows (27 bytes a photon), so the map is sent once in all,
+    not to every worker."""
     position, normal_code = rows
     return drop_photons(context.tracer, position, decode_unit(normal_code))
 
@@ -147,9 +147,9 @@ def precompute_irradiance(scene, tracer, photon_map, *, k, workers=1):
     IrradianceTexels
     """
     # Each photon onto its triangle, a chunk of photons at a time
-    rows = [slice(start, start + PHOTON_CHUNK)
-            for start in range(0, max(len(photon_map), 1), PHOTON_CHUNK)]
-    chunks = [(photon_map.position[part], photon_map.normal_code[part]) for part in rows]
+    parts = [slice(start, start + PHOTON_CHUNK)
+             for start in range(0, max(len(photon_map), 1), PHOTON_CHUNK)]
+    chunks = [(photon_map.position[part], photon_map.normal_code[part]) for part in parts]
     dropped = run_tasks(drop_task, PassContext(scene).with_tracer(tracer), chunks,
                         workers=workers)
     triangle, u, v, side = (np.concatenate(column) for column in zip(*dropped))

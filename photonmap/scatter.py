@@ -43,7 +43,7 @@ import numpy as np
 
 from .store import PhotonRecords
 from .support.optics import dielectric_interface, mirror_direction
-from .support.sampling import channel_max, diffuse_bounce, dot, take
+from .support.sampling import channel_max, diffuse_bounce, take
 from .support.trace import offset_origin
 
 DIRECT, CAUSTIC, INDIRECT = 0, 1, 2        # path types of a stored photon

@@ -114,7 +114,6 @@ def test_progress_is_told_as_each_chunk_finishes(cornell, processes, dask_thread
     # when the pass ends (the command line's progress bar would stand still)
     workers = {"processes": processes, "dask": dask_threads}[kind]
     told = {}
-    start = time.perf_counter()
     workers.run(last_chunk_slow, PassContext(cornell), [0, 1],
                 progress=lambda chunk: told.setdefault(chunk, time.perf_counter()))
     end = time.perf_counter()

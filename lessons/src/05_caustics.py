@@ -205,7 +205,7 @@ reference = path_trace(scene, 16, width=128, height=128, workers=2,
 
 fig, axes = plt.subplots(2, 3, figsize=(13, 9))
 crop = np.s_[80:122, 60:124]                       # rows, columns around the glass sphere
-panels = [(f"caustic term alone (x4)", 4 * result.components["caustics"]),
+panels = [("caustic term alone (x4)", 4 * result.components["caustics"]),
           (f"photon mapping: {photon_seconds:.0f} s", result.image),
           (f"path tracer, {reference.spp} spp: {reference.seconds:.0f} s", reference.image)]
 for column, (title, image) in enumerate(panels):
