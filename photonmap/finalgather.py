@@ -55,7 +55,7 @@ from .support.sampling import diffuse_bounce, dot, take
 from .support.texels import TexelGrid
 from .support.trace import offset_origin
 
-PHOTON_CHUNK = 1 << 17      # photons per chunk of the precompute (one Embree call each)
+PHOTON_CHUNK = 1 << 17      # at most this many photons per chunk of the precompute
 
 
 @dataclass(frozen=True)
@@ -146,16 +146,18 @@ def precompute_irradiance(scene, tracer, photon_map, *, k, workers=1):
     -------
     IrradianceTexels
     """
-    # Each photon onto its triangle, a chunk of photons at a time
-    parts = [slice(start, start + PHOTON_CHUNK)
-             for start in range(0, max(len(photon_map), 1), PHOTON_CHUNK)]
-    chunks = [(photon_map.position[part], photon_map.normal_code[part]) for part in parts]
+    # Each photon onto its triangle, in chunks of equal size (so that workers end
+    # together); which triangle a photon lands on does not depend on its chunk
+    n = len(photon_map)
+    pieces = max(1, -(-n // PHOTON_CHUNK))
+    edges = [n * piece // pieces for piece in range(pieces + 1)]
+    chunks = [(photon_map.position[start:stop], photon_map.normal_code[start:stop])
+              for start, stop in zip(edges, edges[1:])]
     dropped = run_tasks(drop_task, PassContext(scene).with_tracer(tracer), chunks,
                         workers=workers)
     triangle, u, v, side = (np.concatenate(column) for column in zip(*dropped))
     triangle, side = triangle.astype(np.int64), side.astype(np.int64)      # (n,) indices
-    u, v = u.astype(np.float64), v.astype(np.float64)                      # (n,) exact
-    power = photon_map.power.astype(np.float64)                  # (n, 3) [W]
+    power = photon_map.power                                     # (n, 3) float32 [W]
     landed = np.flatnonzero(triangle >= 0)
     lost = np.flatnonzero(triangle < 0)
 
@@ -173,7 +175,7 @@ def precompute_irradiance(scene, tracer, photon_map, *, k, workers=1):
                       axis=0)                                       # (T + 1, 3)
     photons = np.bincount(slot, minlength=size).reshape(-1, 2)[:-1]
     return IrradianceTexels(grid, photons, irradiance, rho_d[:, None] / np.pi * irradiance,
-                            len(lost), power[lost].sum(axis=0))
+                            len(lost), power[lost].astype(np.float64).sum(axis=0))
 
 
 # Gather rays
