@@ -11,7 +11,8 @@ Prints, with the machine and its load:
 4. the speed-up of 2 processes over 1 on the photon pass (1M photons) and on a full
    ``render cornell`` (the command line, as a user runs it), interleaved 1, 2, 1, 2, ...,
    with the check that the images are the same, bit for bit, with ``--cluster local``
-   too;
+   too; and after each pair, two ``--workers 1`` renders at once: what the 2 cores give
+   two independent renders at that moment, the most 2 workers could give;
 5. from those figures, an estimate of the speed-up at 8, 64 and 512 workers, for a
    render of cornell at its defaults and for a 16,384-spp reference by the path tracer.
 
@@ -20,12 +21,11 @@ Prints, with the machine and its load:
 
 The machine is shared: the load (1-minute average) is printed before each part, with a
 warning where processes of other sessions used more than half a core in the half second
-before (the load counts this benchmark's own processes too). Linux
-shares the CPU between sessions (``/proc/sys/kernel/sched_autogroup_enabled``: each
-session is one group), so while other sessions keep the cores busy, 2 processes of this
-session get no more CPU than 1 did, and the speed-up shows only on an idle machine:
-measured here under load 4.5, 8 photon chunks took 1.23 s of CPU in 3.1 s on 1 worker
-and 1.26 s of CPU in 3.6-3.8 s on 2 processes. Run it when no warning shows.
+before (the load counts this benchmark's own processes too). Linux shares the CPU between
+sessions (``/proc/sys/kernel/sched_autogroup_enabled``: each session is one group), so
+while other sessions keep the cores busy, 2 processes of this session get no more CPU
+than 1 did: measured here under load 4.5, 8 photon chunks took 1.23 s of CPU in 3.1 s on
+1 worker and 1.26 s of CPU in 3.6-3.8 s on 2 processes. Run it when no warning shows.
 """
 
 import argparse
@@ -110,7 +110,7 @@ def touch_shared(context, chunk):
     return len(context.photon_map)
 
 
-def import_photonmap():
+def import_photonmap(_):
     import photonmap.render  # noqa: F401  (what a worker needs before its first chunk)
     return os.getpid()
 
@@ -118,40 +118,32 @@ def import_photonmap():
 # 1. Start-up
 
 def first_chunk_seconds(open_workers, scene):
-    """Seconds from nothing to a chunk's result on every worker."""
+    """Seconds from nothing to a chunk's result on every worker (closed after)."""
     start = time.perf_counter()
-    workers = open_workers()
-    workers.run(nothing, PassContext(scene), list(range(workers.workers)))
-    return time.perf_counter() - start, workers
+    with open_workers() as workers:
+        workers.run(nothing, PassContext(scene), list(range(workers.workers)))
+        return time.perf_counter() - start
 
 
 def start_up(scene):
     print(f"\n1. start-up, 2 workers ({load()})")
     method = start_method()
-    seconds, workers = first_chunk_seconds(lambda: LocalProcesses(2), scene)
-    workers.close()
+    seconds = first_chunk_seconds(lambda: LocalProcesses(2), scene)
     print(f"  local processes, {method} (no ray tracer built here yet): {seconds:6.2f} s")
     RayTracer(scene)             # from now on this process has run Embree: no more fork
-    seconds, workers = first_chunk_seconds(lambda: LocalProcesses(2), scene)
-    workers.close()
+    seconds = first_chunk_seconds(lambda: LocalProcesses(2), scene)
     print(f"  local processes, first {start_method()} (it starts):  {seconds:6.2f} s")
-    seconds, workers = first_chunk_seconds(lambda: LocalProcesses(2), scene)
-    workers.close()
+    seconds = first_chunk_seconds(lambda: LocalProcesses(2), scene)
     print(f"  local processes, later:                      {seconds:6.2f} s")
     start = time.perf_counter()
     with ProcessPoolExecutor(2, mp_context=get_context("spawn")) as pool:
-        list(pool.map(lambda_free_import, range(2)))
+        list(pool.map(import_photonmap, range(2)))
     print(f"  spawned processes (photonmap imported):      "
           f"{time.perf_counter() - start:6.2f} s")
     from photonmap.support.cluster import DaskWorkers
 
-    seconds, workers = first_chunk_seconds(lambda: DaskWorkers.connect("local", 2), scene)
-    workers.close()
+    seconds = first_chunk_seconds(lambda: DaskWorkers.connect("local", 2), scene)
     print(f"  Dask LocalCluster, 2 processes:              {seconds:6.2f} s")
-
-
-def lambda_free_import(_):
-    return import_photonmap()
 
 
 # 2. Per-chunk overhead
@@ -235,35 +227,43 @@ def photon_speed_up(scene, photons, repeats):
           f"{np.median(ratios):.2f}x")
 
 
-def render_command(workers, out, extra=()):
-    """Wall and CPU seconds (this child and its processes) of ``render cornell``."""
-    command = [sys.executable, "-m", "photonmap", "render", "cornell", "--no-progress",
-               "--workers", str(workers), "--out", str(out), *extra]
-    before = os.times()
-    start = time.perf_counter()
-    subprocess.run(command, check=True, capture_output=True)
-    wall = time.perf_counter() - start
-    after = os.times()
-    cpu = (after.children_user - before.children_user
-           + after.children_system - before.children_system)
-    return wall, cpu
+def render_commands(*runs):
+    """Wall seconds until ``render cornell`` with each of ``runs`` ((workers, out, extra)),
+    all started at once, has ended, and their CPU seconds (with their workers')."""
+    before, start = os.times(), time.perf_counter()
+    children = [subprocess.Popen(
+        [sys.executable, "-m", "photonmap", "render", "cornell", "--no-progress",
+         "--workers", str(workers), "--out", str(out), *extra],
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE) for workers, out, extra in runs]
+    for child in children:
+        _, errors = child.communicate()
+        if child.returncode:
+            raise SystemExit(f"render cornell failed:\n{errors.decode()}")
+    wall, after = time.perf_counter() - start, os.times()
+    return wall, sum(after[2:4]) - sum(before[2:4])       # the children's user + system
 
 
 def render_speed_up(repeats):
     print(f"\n4b. render cornell (the scene's defaults), --workers 1 and 2 interleaved, "
-          f"{repeats} times each ({load()})")
+          f"{repeats} times each, with two --workers 1 at once after each pair ({load()})")
     folder = Path(tempfile.mkdtemp(prefix="photonmap-bench-"))
-    walls = {1: [], 2: []}
+    walls = {1: [], 2: [], "1+1": []}
     for repeat in range(repeats):
         for workers in (1, 2):
-            wall, cpu = render_command(workers, folder / f"w{workers}.png")
+            wall, cpu = render_commands((workers, folder / f"w{workers}.png", ()))
             walls[workers].append(wall)
             print(f"  --workers {workers}: {wall:6.2f} s wall, {cpu:6.2f} s CPU ({load()})")
+        wall, cpu = render_commands((1, folder / "a.png", ()), (1, folder / "b.png", ()))
+        walls["1+1"].append(wall)
+        print(f"  two --workers 1 at once: {wall:6.2f} s wall, {cpu:6.2f} s CPU "
+              f"(2 cores gave {2 * walls[1][-1] / wall:.2f}x)")
     ratios = [one / two for one, two in zip(walls[1], walls[2])]
+    ceilings = [2 * one / both for one, both in zip(walls[1], walls["1+1"])]
     print(f"  median: 1 worker {np.median(walls[1]):.2f} s, 2 workers "
           f"{np.median(walls[2]):.2f} s; speed-up per pair {np.round(ratios, 2).tolist()}, "
-          f"median {np.median(ratios):.2f}x")
-    render_command(2, folder / "dask.png", ("--cluster", "local"))
+          f"median {np.median(ratios):.2f}x; two renders at once gave "
+          f"{np.median(ceilings):.2f}x (the most 2 workers could give)")
+    render_commands((2, folder / "dask.png", ("--cluster", "local")))
     images = [np.load(folder / f"{name}.npy") for name in ("w1", "w2", "dask")]
     same = all(np.array_equal(images[0], image) for image in images[1:])
     print(f"  --workers 1, --workers 2 and --workers 2 --cluster local: the same .npy, bit "
