@@ -35,10 +35,13 @@ def to_png_bytes(linear, exposure=1.0):
 
 def write_png(path, linear, exposure=1.0):
     """Write a linear image as an sRGB PNG (through Pillow, which matplotlib writes its
-    PNGs with: importing matplotlib.image for it took 0.6 s of every render)."""
+    PNGs with: importing matplotlib.image for it took 0.6 s of every render). zlib's
+    fastest level: at 256x256 it wrote 90 KB in 6 ms, where Pillow's default level
+    wrote 82 KB in 29 ms."""
     from PIL import Image
 
-    Image.fromarray(to_png_bytes(check_finite(linear, str(path)), exposure)).save(Path(path))
+    Image.fromarray(to_png_bytes(check_finite(linear, str(path)), exposure)).save(
+        Path(path), compress_level=1)
 
 
 def write_hdr(path, linear):
