@@ -36,7 +36,7 @@ from photonmap.support import parallel
 from photonmap.support.cluster import DaskWorkers
 from photonmap.support.parallel import (InThisProcess, PassContext, open_workers,
                                         worker_count)
-from photonmap.support.processes import PRELOAD, LocalProcesses
+from photonmap.support.processes import PIPE_BYTES, PRELOAD, LocalProcesses
 from photonmap.support.trace import RayTracer
 
 distributed = pytest.importorskip("distributed")     # the [cluster] extra (in [test])
@@ -165,6 +165,26 @@ def test_the_forkserver_preloads_modules_that_exist():
 
     for name in PRELOAD:
         importlib.import_module(name)
+
+
+def pipe_max_size():
+    try:
+        with open("/proc/sys/fs/pipe-max-size") as file:
+            return int(file.read())
+    except OSError:
+        return 0
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux") or (
+    pipe_max_size() < PIPE_BYTES and os.geteuid() != 0),
+    reason="pipes are widened on Linux, up to /proc/sys/fs/pipe-max-size")
+def test_the_pipes_to_the_workers_hold_a_megabyte(processes):
+    """A photon chunk's 5.8 MB result crosses in 6 fills, not 90 (support/processes.py);
+    this fails if Python's pool no longer has the pipes where widen_pipes looks."""
+    import fcntl
+
+    for queue in (processes.executor._call_queue, processes.executor._result_queue):
+        assert fcntl.fcntl(queue._reader.fileno(), fcntl.F_GETPIPE_SZ) == PIPE_BYTES
 
 
 # A real pass: the photon pass (photonmap/passes.py), a chunk of photons a task

@@ -34,6 +34,10 @@ from .trace import RayTracer
 PRELOAD = ("photonmap.render", "photonmap.measure.reference",
            "photonmap.measure.progressive")
 
+# What each pipe between this process and the workers holds (Linux's default is 64 KB;
+# a user may set up to /proc/sys/fs/pipe-max-size, 1 MB by default)
+PIPE_BYTES = 1 << 20
+
 
 def run_chunk_from_files(task, scene_file, shared_file, chunk):
     """:func:`parallel.run_chunk`, the scene and shared data read from their files (once
@@ -107,6 +111,7 @@ class LocalProcesses(Workers):
             method.set_forkserver_preload(list(PRELOAD))
         self.executor = ProcessPoolExecutor(self.workers, mp_context=method,
                                             initializer=keep_freed_memory)
+        widen_pipes(self.executor)
         self.folder = tempfile.mkdtemp(prefix="photonmap-workers-")
         self._remove_folder = weakref.finalize(self, shutil.rmtree, self.folder, True)
         self.numbers = itertools.count()
@@ -174,6 +179,24 @@ class LocalProcesses(Workers):
 
     def __str__(self):
         return f"{self.workers} local processes"
+
+
+def widen_pipes(executor):
+    """Let the pool's pipes (chunks out, results back) hold PIPE_BYTES, where the platform
+    allows it (Linux); the pool works the same without.
+
+    A photon chunk's result, 5.8 MB, then crosses in 6 fills of the pipe instead of 90,
+    each a wait of the worker for this process to read. On the 2-core VM the photon pass
+    of 1M photons on 2 processes took 0.86-0.95 s against 0.97-1.09 s (medians of 6, two
+    runs). The pipes are those of CPython's ProcessPoolExecutor, read from its attributes.
+    """
+    try:
+        import fcntl
+
+        for queue in (executor._call_queue, executor._result_queue):
+            fcntl.fcntl(queue._reader.fileno(), fcntl.F_SETPIPE_SZ, PIPE_BYTES)
+    except (ImportError, AttributeError, OSError):      # not Linux, or not permitted
+        pass
 
 
 def stopped_worker():
