@@ -10,7 +10,8 @@ Embree (forking a process whose Embree threads are running is unsafe), which tak
 second or two, or are spawned where there is no forkserver. The scene and a pass's
 shared data go to them by file, in a temporary folder: each worker reads the scene once
 (and builds its Embree scene from it on first use) and the shared data once per pass; a
-chunk goes out and its result comes back per task.
+chunk goes out and its result comes back per task, through the pool's pipes (widened to
+hold 1 MB where Linux allows: :func:`widen_pipes`).
 """
 
 import functools
