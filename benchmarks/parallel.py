@@ -148,30 +148,30 @@ def start_up(scene):
 
 # 2. Per-chunk overhead
 
-def per_chunk(workers, scene, chunks=400):
-    """Seconds per chunk of a task that does nothing, and per MB of result."""
+def per_chunk(workers, scene, chunks=400, rounds=5, megabytes=8):
+    """Seconds per chunk of a task that does nothing, and per MB of result: medians of
+    ``rounds``, after one that warms the memory results land in (it cost up to 3x more)."""
     context = PassContext(scene)
-    workers.run(nothing, context, list(range(2 * workers.workers)))       # warm
-    start = time.perf_counter()
-    workers.run(nothing, context, list(range(chunks)))
-    empty = (time.perf_counter() - start) / chunks
-    megabytes = 8
-    start = time.perf_counter()
-    workers.run(result_of, context, [megabytes << 20] * 16)
-    per_megabyte = (time.perf_counter() - start) / (16 * megabytes)
-    return empty, per_megabyte
+    empty, per_megabyte = [], []
+    for _ in range(rounds + 1):
+        start = time.perf_counter()
+        workers.run(nothing, context, list(range(chunks)))
+        empty.append((time.perf_counter() - start) / chunks)
+        start = time.perf_counter()
+        workers.run(result_of, context, [megabytes << 20] * 16)
+        per_megabyte.append((time.perf_counter() - start) / (16 * megabytes))
+    return np.median(empty[1:]), np.median(per_megabyte[1:])
 
 
 def overheads(scene):
-    print(f"\n2. per-chunk overhead, 2 workers ({load()})")
-    figures = {}
-    with LocalProcesses(2) as workers:
-        figures["local"] = per_chunk(workers, scene)
     from photonmap.support.cluster import DaskWorkers
 
-    with DaskWorkers.connect("local", 2) as workers:
-        figures["dask"] = per_chunk(workers, scene)
-    for name, (empty, per_megabyte) in figures.items():
+    print(f"\n2. per-chunk overhead, 2 workers, medians of 5 rounds ({load()})")
+    figures = {}
+    for name, make in (("local", lambda: LocalProcesses(2)),
+                       ("dask", lambda: DaskWorkers.connect("local", 2))):
+        with make() as workers:
+            figures[name] = empty, per_megabyte = per_chunk(workers, scene)
         print(f"  {name:<6} an empty chunk {1e3 * empty:6.2f} ms (wall, at the parent); "
               f"results {1e3 * per_megabyte:5.2f} ms per MB")
     return figures
