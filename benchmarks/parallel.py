@@ -11,8 +11,7 @@ Prints, with the machine and its load:
 4. the speed-up of 2 processes over 1 on the photon pass (1M photons) and on a full
    ``render cornell`` (the command line, as a user runs it), interleaved 1, 2, 1, 2, ...,
    with the check that the images are the same, bit for bit, with ``--cluster local``
-   too; and after each pair, two ``--workers 1`` renders at once: what the 2 cores give
-   two independent renders at that moment, the most 2 workers could give;
+   too; after each pair, two ``--workers 1`` at once: the most 2 workers could give;
 5. from those figures, an estimate of the speed-up at 8, 64 and 512 workers, for a
    render of cornell at its defaults and for a 16,384-spp reference by the path tracer.
 
@@ -171,7 +170,8 @@ def overheads(scene):
     for name, make in (("local", lambda: LocalProcesses(2)),
                        ("dask", lambda: DaskWorkers.connect("local", 2))):
         with make() as workers:
-            figures[name] = empty, per_megabyte = per_chunk(workers, scene)
+            empty, per_megabyte = per_chunk(workers, scene)
+        figures[name] = empty, per_megabyte
         print(f"  {name:<6} an empty chunk {1e3 * empty:6.2f} ms (wall, at the parent); "
               f"results {1e3 * per_megabyte:5.2f} ms per MB")
     return figures
@@ -228,8 +228,8 @@ def photon_speed_up(scene, photons, repeats):
 
 
 def render_commands(*runs):
-    """Wall seconds until ``render cornell`` with each of ``runs`` ((workers, out, extra)),
-    all started at once, has ended, and their CPU seconds (with their workers')."""
+    """Wall and CPU seconds (with their workers') of ``render cornell`` with each of
+    ``runs`` ((workers, out, extra)), all started at once, until the last one ends."""
     before, start = os.times(), time.perf_counter()
     children = [subprocess.Popen(
         [sys.executable, "-m", "photonmap", "render", "cornell", "--no-progress",

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .geometry import triangle_areas
+from .sampling import take
 
 
 def texel_index(subdivisions, u, v):
@@ -93,7 +94,7 @@ class TexelGrid:
         barycentrics u, v. Returns (n,) int64; T (the blank) for misses and for triangles
         without texels."""
         row = np.where(triangle >= 0, triangle, len(self.subdivisions) - 1)
-        return np.take(self.first, row) + texel_index(np.take(self.subdivisions, row), u, v)
+        return take(self.first, row) + texel_index(take(self.subdivisions, row), u, v)
 
     def centroids(self, scene):
         """The centre of each texel (T, 3) [m], on its triangle."""
