@@ -8,7 +8,7 @@
    the chunk finishes (44 bytes a photon instead of 98 as float64 records), so the
    pass never holds the whole pass as float64.
 2. Builds the ``store.PhotonMap`` over them and reports its bytes per photon, as the map
-   counts them (arrays, kd-tree points, index and nodes) and as the process's resident
+   counts them (arrays, kd-tree points and index) and as the process's resident
    memory grew while it was built (which also sees cKDTree's node buffer and the
    allocator's slack). The aim is at most 64 bytes a photon, the tree included.
 3. Times ``--queries`` radiance-estimate look-ups at k = ``--k`` on points of the map's
@@ -35,7 +35,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from photonmap.gather import irradiance_estimate  # noqa: E402
 from photonmap.passes import photon_pass  # noqa: E402
 from photonmap.scene import load_scene  # noqa: E402
-from photonmap.store import SAVED, PackedPhotons, PhotonMap  # noqa: E402
+from photonmap.store import SAVED, PhotonMap  # noqa: E402
 from photonmap.support.memory import keep_freed_memory  # noqa: E402
 from photonmap.support.trace import RayTracer  # noqa: E402
 
@@ -105,7 +105,7 @@ def main(argv=None):
     if len(records) < arguments.photons:
         raise SystemExit(f"only {len(records):,} photons stored; raise the margin")
     if len(records) > arguments.photons:        # views of the first ones, not a copy
-        records = PackedPhotons(*(getattr(records, f)[:arguments.photons] for f in SAVED))
+        records = PhotonMap(*(getattr(records, f)[:arguments.photons] for f in SAVED))
     print(f"photon pass: {emitted:,} photons emitted, {stats.stored:,} stored, "
           f"{seconds:.1f} s; the first {len(records):,} kept, packed "
           f"({sum(getattr(records, f).nbytes for f in SAVED) / len(records):.0f} bytes "
@@ -115,25 +115,24 @@ def main(argv=None):
     release_freed_memory()
     before = resident_bytes()
     start = time.perf_counter()
-    photon_map = PhotonMap.from_packed(records)
-    photon_map.tree                          # built on first use: here, measured
+    photon_map = records.build_tree()
     build = time.perf_counter() - start
     release_freed_memory()                   # the packing's temporaries are not the map's
     grown = resident_bytes() - before
-    arrays, tree, total = photon_map.bytes_per_photon()
+    arrays, tree = photon_map.bytes_per_photon()
+    total = arrays + tree
     n = len(photon_map)
     print(f"photon map: {n:,} photons, built in {build:.1f} s")
-    print(f"  counted : {arrays:.1f} B arrays + {tree:.1f} B kd-tree (points "
-          f"{photon_map.tree.data.nbytes / n:.0f}, index {photon_map.tree.indices.nbytes / n:.0f}"
-          f", nodes {tree - 32:.1f}) = {total:.1f} bytes per photon, "
-          f"{total * n / MB:.0f} MiB")
+    print(f"  counted : {arrays:.1f} B arrays + {tree:.1f} B kd-tree points and index = "
+          f"{total:.1f} bytes per photon, {total * n / MB:.0f} MiB (the tree's nodes are "
+          "not counted: SciPy does not show them)")
     packed = sum(getattr(photon_map, f).nbytes for f in SAVED)
     measured = (packed + grown) / n
     print(f"  measured: the packed photons {packed / MB:.0f} MiB (the map takes them as "
           f"they are) + resident memory grew {grown / MB:.0f} MiB while the tree was built "
           f"= {measured:.1f} bytes per photon")
     print(f"  aim     : <= 64 bytes per photon with the tree: "
-          f"{'met' if max(total, measured) <= 64 else 'NOT met'}")
+          f"{'met' if measured <= 64 else 'NOT met'}")
 
     # 3. Look-ups: k nearest photons at points of the map's own surfaces
     if arguments.queries:

@@ -31,7 +31,6 @@ from photonmap.support.image import relative_mse
 from photonmap.emit import emit_photons
 from photonmap.passes import photon_pass
 from photonmap.support.parallel import open_workers
-from photonmap.store import PhotonMap
 from photonmap.support.memory import keep_freed_memory
 from photonmap.support.trace import CHUNK, RayTracer
 
@@ -128,12 +127,11 @@ def main():
     photons = photon_pass_figures(scene, arguments.photons,
                                   arguments.photon_workers or arguments.workers)
     start = time.perf_counter()
-    photon_map = PhotonMap.from_packed(photons)
-    photon_map.tree                       # built on first use: build it here, timed
+    photon_map = photons.build_tree()
     seconds = time.perf_counter() - start
-    arrays, tree, total = photon_map.bytes_per_photon()
+    arrays, tree = photon_map.bytes_per_photon()
     print(f"store: kd-tree over {len(photon_map):,} photons in {seconds:.2f} s; bytes per "
-          f"photon: {arrays:.0f} arrays + {tree:.0f} tree = {total:.0f}")
+          f"photon: {arrays:.0f} arrays + {tree:.0f} tree points and index (+ its nodes)")
     if arguments.render_photons == 0:
         return
 

@@ -43,10 +43,8 @@ the same call as the global map's, run over seeded chunks by
 :func:`passes.caustic_pass`), and only their L S+ D records (path ``CAUSTIC``: one or
 more specular bounces, then a diffuse surface) go into the caustic map. A photon that
 bounces diffusely is traced on like any other, though nothing it stores afterwards is
-kept; the caustic pass pays for that so that there is one trace, without a caustic mode
-(measured, 200,000 aimed photons: twice the rays on cornell-spheres, 1.0M against the
-0.5M of a trace that stops at the first diffuse bounce; 1.3x on pepper-shaker, 1.4x on
-ball-lens).
+kept: the caustic pass traces more rays than it would need, so that there is one trace,
+without a caustic mode.
 
 Beyond the lecture: the slides keep the caustic map apart "for speed"; here it is also
 kept apart for sharpness, looked up with a small k, and it holds only L S+ D photons,
@@ -113,7 +111,7 @@ def specular_targets(scene):
     The centre is the middle of the shape's bounding box and the radius reaches its
     farthest vertex, slightly enlarged so that rounding never leaves a vertex outside.
     """
-    specular = scene.specular_material
+    specular = scene.is_specular
     targets = []
     for shape in scene.shapes:
         if not specular[shape.material] or shape.stop <= shape.start:

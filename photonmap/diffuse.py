@@ -38,22 +38,6 @@ COMPONENTS = ("emitted", "direct", "specular", "caustics", "indirect")
 
 
 @dataclass(frozen=True)
-class PhotonMaps:
-    """What the photon passes built for the rendering pass; any may be None.
-
-    Attributes
-    ----------
-    global_map : store.PhotonMap, looked up directly at diffuse points (no final gathering)
-    caustic_map : store.PhotonMap, the L S+ D photons
-    irradiance : finalgather.IrradianceTexels, for final gathering
-    """
-
-    global_map: object = None
-    caustic_map: object = None
-    irradiance: object = None
-
-
-@dataclass(frozen=True)
 class ShadingPoints:
     """Diffuse points that eye rays reached, and what each eye ray carries there.
 
@@ -116,14 +100,16 @@ def shade_diffuse(context, points, components, timer, *, rng):
     Parameters
     ----------
     context : support.parallel.PassContext with ``plan``, ``settings``, ``maps``
-        (PhotonMaps) and ``query_threads`` (the kd-tree's threads: 1 where each worker
+        (passes.PhotonMaps) and ``query_threads`` (the kd-tree's threads: 1 where each worker
         is a process of its own, -1 (all cores) with one worker) in its shared data
     points : ShadingPoints
     components : Components
     timer : render.Timer
     rng : numpy.random.Generator
     """
-    scene, tracer, settings = context.scene, context.tracer, context.settings
+    scene = context.scene
+    tracer = context.tracer
+    settings = context.settings
     if context.plan.direct_light:
         with timer("direct light (shadow rays)"):
             direct = direct_light(scene, tracer, points.position, points.normal,
@@ -138,7 +124,8 @@ def shade_diffuse(context, points, components, timer, *, rng):
 
 def map_estimates(context, points, timer, *, rng):
     """The photon maps' terms at ``points``: [(component name, (n, 3) radiance)]."""
-    maps, settings = context.maps, context.settings
+    maps = context.maps
+    settings = context.settings
     estimates = []
     if maps.caustic_map is not None:
         with timer("caustics (caustic map)"):

@@ -48,14 +48,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .specular import choose_one_branch
 from .store import decode_unit
-from .support.optics import choose_branch, facing, specular_branches
+from .support.optics import facing
 from .support.parallel import PassContext, run_tasks
 from .support.sampling import diffuse_bounce, dot, take
 from .support.texels import TexelGrid
 from .support.trace import offset_origin
 
-PHOTON_CHUNK = 1 << 17      # at most this many photons per chunk of the precompute
+DROP_CHUNK = 1 << 17      # at most this many photons per task of the precompute's drop
 
 
 @dataclass(frozen=True)
@@ -96,7 +97,7 @@ class IrradianceTexels:
 def drop_photons(tracer, position, normal):
     """The triangle each photon lies on: a short ray from just above it, down its normal.
 
-    A chunk of the precompute: a function of its photons' rows alone.
+    A task of the precompute: a function of its photons' rows alone.
 
     Parameters
     ----------
@@ -106,33 +107,51 @@ def drop_photons(tracer, position, normal):
 
     Returns
     -------
-    (in the types Embree gives: 13 bytes a photon, for a chunk to send back)
+    (in the types Embree gives, which keeps a task's answer small)
     triangle : (n,) int32, -1 where the ray found no diffuse triangle
     u, v : (n,) float32, barycentrics on it
     side : (n,) uint8, 0 if the photon arrived on the side the geometric normal points to
     """
+    scene = tracer.scene
     down = -np.asarray(normal, dtype=np.float64)
     triangle, u, v, _ = tracer.nearest_triangles(position - tracer.epsilon * down, down)
     hit = triangle >= 0
     safe = np.where(hit, triangle, 0)
-    diffuse = tracer.scene.diffuse[tracer.scene.triangle_material[safe]].max(axis=1) > 0
+    diffuse = np.take(scene.is_diffuse, np.take(scene.triangle_material, safe))
     triangle = np.where(hit & diffuse, triangle, -1).astype(np.int32)
-    side = (dot(down, tracer.geometric_normal[safe]) > 0.0).astype(np.uint8)
-    return (triangle, u.astype(np.float32, copy=False), v.astype(np.float32, copy=False),
-            side)
+    side = (dot(down, take(tracer.geometric_normal, safe)) > 0.0).astype(np.uint8)
+    u = u.astype(np.float32, copy=False)
+    v = v.astype(np.float32, copy=False)
+    return triangle, u, v, side
 
 
 def drop_task(context, rows):
     """Task: :func:`drop_photons` on a chunk of the map's photons, ``rows = (position,
     normal_code)``: (c, 3) float64 and (c, 3) int8, the chunk's rows of the map's arrays.
-    Each chunk carries its own rows (27 bytes a photon), so the map is sent once in all,
-    not to every worker."""
+    Each chunk carries its own rows, so the map is sent once in all, not to every
+    worker."""
     position, normal_code = rows
     return drop_photons(context.tracer, position, decode_unit(normal_code))
 
 
+@dataclass(frozen=True)
+class DroppedPhotons:
+    """Where each photon of a map landed: (n,) arrays of :func:`drop_photons`, as int64
+    indices and float barycentrics; ``triangle`` is -1 for the photons that found no
+    diffuse triangle under them."""
+
+    triangle: np.ndarray
+    u: np.ndarray
+    v: np.ndarray
+    side: np.ndarray
+
+
 def precompute_irradiance(scene, tracer, photon_map, *, k, workers=1):
     """The texels' irradiance from every photon of ``photon_map``.
+
+    Three stages: each photon onto its triangle (:func:`drop_onto_triangles`), the grid
+    cut to hold about ``k`` photons a texel (:meth:`TexelGrid.for_photons`), and the flux
+    on each side of each texel over its area (:func:`texel_irradiance`).
 
     Parameters
     ----------
@@ -146,36 +165,62 @@ def precompute_irradiance(scene, tracer, photon_map, *, k, workers=1):
     -------
     IrradianceTexels
     """
-    # Each photon onto its triangle, in chunks of equal size (so that workers end
-    # together); which triangle a photon lands on does not depend on its chunk
+    dropped = drop_onto_triangles(scene, tracer, photon_map, workers)
+    landed = np.flatnonzero(dropped.triangle >= 0)
+    # The grid: about k photons a texel, on the busier side of each triangle
+    slot = 2 * dropped.triangle[landed] + dropped.side[landed]
+    on_side = np.bincount(slot, minlength=2 * len(scene.triangles)).reshape(-1, 2)
+    grid = TexelGrid.for_photons(scene, on_side.max(axis=1), k)
+    return texel_irradiance(scene, grid, photon_map.power, dropped)
+
+
+def drop_onto_triangles(scene, tracer, photon_map, workers):
+    """Each photon of the map onto its triangle, in tasks of equal size (so that workers
+    end together): :class:`DroppedPhotons`. Which triangle a photon lands on does not
+    depend on its task."""
     n = len(photon_map)
-    pieces = max(1, -(-n // PHOTON_CHUNK))
+    pieces = max(1, -(-n // DROP_CHUNK))
     edges = [n * piece // pieces for piece in range(pieces + 1)]
     chunks = [(photon_map.position[start:stop], photon_map.normal_code[start:stop])
               for start, stop in zip(edges, edges[1:])]
-    dropped = run_tasks(drop_task, PassContext(scene).with_tracer(tracer), chunks,
-                        workers=workers)
-    triangle, u, v, side = (np.concatenate(column) for column in zip(*dropped))
-    triangle, side = triangle.astype(np.int64), side.astype(np.int64)      # (n,) indices
-    power = photon_map.power                                     # (n, 3) float32 [W]
-    landed = np.flatnonzero(triangle >= 0)
-    lost = np.flatnonzero(triangle < 0)
+    context = PassContext(scene).with_tracer(tracer)
+    results = run_tasks(drop_task, context, chunks, workers=workers)
+    triangle = np.concatenate([result[0] for result in results]).astype(np.int64)
+    u = np.concatenate([result[1] for result in results])
+    v = np.concatenate([result[2] for result in results])
+    side = np.concatenate([result[3] for result in results]).astype(np.int64)
+    return DroppedPhotons(triangle, u, v, side)
 
-    # The grid: about k photons a texel, on the busier side of each triangle
-    count = np.bincount(2 * triangle[landed] + side[landed], minlength=2 * len(scene.triangles))
-    grid = TexelGrid.for_photons(scene, count.reshape(-1, 2).max(axis=1), k)
 
-    # E = sum_p dPhi_p / A_texel on each side of each texel (and of the blank one: 0)
-    slot = 2 * grid.texel(triangle[landed], u[landed], v[landed]) + side[landed]
+def texel_irradiance(scene, grid, power, dropped):
+    """E = sum_p dPhi_p / A_texel on each side of each texel of ``grid`` (and of the blank
+    one: 0), and the radiance ``(rho_d / pi) E`` a gather ray reads there.
+
+    Parameters
+    ----------
+    scene : Scene
+    grid : TexelGrid
+    power : (n, 3) float32, the photons' power [W]
+    dropped : DroppedPhotons, where they landed
+
+    Returns
+    -------
+    IrradianceTexels
+    """
+    landed = np.flatnonzero(dropped.triangle >= 0)
+    lost = np.flatnonzero(dropped.triangle < 0)
+    texel = grid.texel(dropped.triangle[landed], dropped.u[landed], dropped.v[landed])
+    slot = 2 * texel + dropped.side[landed]                         # rows (texel, side)
     size = 2 * (len(grid) + 1)
     flux = np.stack([np.bincount(slot, power[landed, channel], minlength=size)
                      for channel in range(3)], axis=1).reshape(-1, 2, 3)
     irradiance = flux / np.append(grid.area, 1.0)[:, None, None]
-    rho_d = np.append(scene.diffuse[scene.triangle_material[grid.owner]], np.zeros((1, 3)),
-                      axis=0)                                       # (T + 1, 3)
+    rho_d = take(scene.diffuse, np.take(scene.triangle_material, grid.owner))
+    rho_d = np.append(rho_d, np.zeros((1, 3)), axis=0)              # (T + 1, 3)
+    radiance = rho_d[:, None] / np.pi * irradiance
     photons = np.bincount(slot, minlength=size).reshape(-1, 2)[:-1]
-    return IrradianceTexels(grid, photons, irradiance, rho_d[:, None] / np.pi * irradiance,
-                            len(lost), power[lost].astype(np.float64).sum(axis=0))
+    lost_power = power[lost].astype(np.float64).sum(axis=0)
+    return IrradianceTexels(grid, photons, irradiance, radiance, len(lost), lost_power)
 
 
 # Gather rays
@@ -229,7 +274,7 @@ def final_gather(scene, tracer, texels, hits, normal, reflectance, *, rays, max_
                        rays, axis=0)                                     # (n N, 3)
     weight = np.ones((len(point), 3))
     gathered = np.zeros((n, 3))
-    specular = (scene.specular.max(axis=1) > 0) | (scene.transmission.max(axis=1) > 0)
+    specular = scene.is_specular
 
     for depth in range(max_depth + 1):
         triangle, u, v, distance = tracer.nearest_triangles(origin, direction)
@@ -242,24 +287,15 @@ def final_gather(scene, tracer, texels, hits, normal, reflectance, *, rays, max_
             gathered[:, channel] += np.bincount(point, radiance[:, channel], minlength=n)
 
         # Mirrors and glass: follow one branch, chosen by its share of the flux
-        goes_on = np.flatnonzero((triangle >= 0) & specular[scene.triangle_material[safe]])
+        material = np.take(scene.triangle_material, safe)
+        goes_on = np.flatnonzero((triangle >= 0) & np.take(specular, material))
         if depth == max_depth or len(goes_on) == 0:
             break
         found = tracer.hits_on_triangles(triangle[goes_on], u[goes_on], v[goes_on],
                                          distance[goes_on])
-        direction, point, weight = direction[goes_on], point[goes_on], weight[goes_on]
-        reflected, w_r, refracted, w_t, eta = specular_branches(
-            direction, found.shading_normal, found.geometric_normal,
-            scene.specular[found.material], scene.transmission[found.material],
-            scene.ior[found.material])
-        choose_reflected, probability = choose_branch(w_r, w_t, eta,
-                                                      rng.random(len(point)))
-        alive = probability > 0.0
-        branch_weight = np.where(choose_reflected[:, None], w_r, w_t)
-        weight = weight * branch_weight / np.where(alive, probability, 1.0)[:, None]
-        direction = np.where(choose_reflected[:, None], reflected, refracted)
-        found, direction, point, weight = (found.select(alive), direction[alive],
-                                           point[alive], weight[alive])
+        shiny, found, direction, weight = choose_one_branch(
+            scene, found, direction[goes_on], weight[goes_on], rng=rng)
+        point = point[goes_on][shiny]
         origin = tracer.leave(found, direction)
     return reflectance * gathered / rays
 

@@ -1,17 +1,13 @@
 """Step 2A, the rendering pass: ray trace the scene from the point of view of the camera.
 
 The lecture (2A): *"Ray trace the scene from the point of view of the camera."* This
-module runs the two passes of slides 1 and 2 and follows each eye ray until it meets a
-diffuse surface; the other modules of the rendering pass do the rest:
-
-- :mod:`photonmap.plan` decides what the scene needs (which maps, which passes);
-- pass 1 (slides 1A-1C, 2D): the global photon map (:mod:`emit`, :mod:`scatter`,
-  :mod:`store`) and the caustic map (:mod:`caustics`);
-- pass 2: eye rays from the camera (here); mirrors and glass by the ray tracer
-  (:mod:`photonmap.specular`, 2B); at each diffuse point P, Jensen's sum
-  (:mod:`photonmap.diffuse`): direct light by shadow rays (:mod:`photonmap.direct`),
-  caustics from the caustic map (2D), indirect light from the global map (2C) or by
-  final gathering (:mod:`photonmap.finalgather`). For each pixel sample:
+module runs the two passes of the slides, pass 1 (:func:`passes.build_maps`: the global
+photon map, 1A-1C, and the caustic map, 2D) and pass 2, the eye rays. Each eye ray is
+followed from the camera through mirrors and glass (:mod:`photonmap.specular`, 2B) to the
+diffuse surfaces it meets, and each diffuse point P is shaded by Jensen's sum
+(:mod:`photonmap.diffuse`): direct light by shadow rays (:mod:`photonmap.direct`), caustics
+from the caustic map (2D), indirect light from the global map (2C) or by final gathering
+(:mod:`photonmap.finalgather`). For each pixel sample:
 
     L(x -> eye) = L_e(x)                                   emitters show their radiance
                 + sum_lights L_direct(x)                   shadow rays
@@ -19,10 +15,9 @@ diffuse surface; the other modules of the rendering pass do the rest:
                 + (rho_d / pi) * sum_p dPhi_p / (pi r^2)   the caustic map (L S+ D photons)
                 + L_indirect(x)                            the global map, or final gathering
 
-- ``mode="photons"`` shows the global map alone, direct photons included, through the
-  same specular recursion: ``L = L_e + (rho_d / pi) * sum_p dPhi_p / (pi r^2)``;
-  ``mode="components"`` renders as ``full`` (the command line then writes each term of
-  :attr:`RenderResult.components` as its own image).
+:mod:`photonmap.plan` decides first what the scene needs (which maps, which passes).
+``mode="photons"`` shows the global map alone, direct photons included, through the same
+specular recursion: ``L = L_e + (rho_d / pi) * sum_p dPhi_p / (pi r^2)``.
 
 Work and randomness: the rendering pass is cut into tiles of ``TILE`` pixels, each with
 all its samples and its own generator (the tile is the unit of seeding), run through
@@ -41,19 +36,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import passes
 from .diffuse import COMPONENTS, Components, ShadingPoints, shade_diffuse
+from .passes import build_maps, stored_lines
 from .plan import make_plan
 from .settings import RenderSettings
 from .specular import SPLIT_DEPTH, one_branch_rays, split_rays
 from .support.image import check_finite
-from .support.parallel import PassContext, open_workers, run_tasks, worker_count
+from .support.parallel import PassContext, open_workers, run_tasks
 from .support.progress import Timer, progress_bar
-from .support.sampling import channel_max, dot, take
+from .support.sampling import dot, take
 from .support.trace import RayTracer
 
-# Pixels per chunk of the rendering pass (all their samples): 32 tiles at 256x256, so
-# that two workers end within a small tile of each other (as fast per pixel as 4096)
+# Pixels per chunk of the rendering pass (all their samples): small enough that the
+# workers end within a small tile of each other, large enough to keep NumPy's arrays long
 TILE = 1 << 11
 
 
@@ -68,15 +63,15 @@ class RenderResult:
     plan : list of str, what was built and what was left out, and why
     timings : dict, wall seconds per pass run here, and (``worker_seconds``) the parts
         of the rendering pass
-    worker_seconds : dict, the rendering pass's parts (eye rays, direct light, final
-        gathering, ...), seconds added up over the tiles and so over the workers that ran
-        them: with 2 workers they add up to about twice the pass's wall time
     photon_stats : scatter.ScatterStats or None
     photon_map : store.PhotonMap or None, the global map the image was rendered with
     caustic_map : store.PhotonMap or None
     caustic_stats : caustics.CausticStats or None
     components : dict of str to (height, width, 3) float32, the image's terms
         (:data:`COMPONENTS`), which add up to ``image``
+    worker_seconds : dict, the rendering pass's parts (eye rays, direct light, final
+        gathering, ...), seconds added up over the tiles and so over the workers that ran
+        them: with 2 workers they add up to about twice the pass's wall time
     """
 
     image: np.ndarray
@@ -92,7 +87,8 @@ class RenderResult:
 
 
 def render(scene, settings=None, *, progress=False, workers=None):
-    """Render ``scene`` with photon mapping.
+    """Render ``scene`` with photon mapping: pass 1 builds the maps, pass 2 traces the
+    eye rays.
 
     Parameters
     ----------
@@ -107,41 +103,37 @@ def render(scene, settings=None, *, progress=False, workers=None):
     -------
     RenderResult
     """
-    settings = (settings or RenderSettings.for_scene(scene)).resolved(scene)
+    if settings is None:
+        settings = RenderSettings.for_scene(scene)
+    settings = settings.resolved(scene)
     plan = make_plan(scene, settings)
     timer = Timer()
     seeds = np.random.SeedSequence(settings.seed).spawn(3)      # photons, pixels, caustics
     with timer("ray tracer (Embree build)"):
-        context = PassContext(scene).with_tracer(RayTracer(scene, workers=1))
-    # One set of workers for every pass: each builds its ray tracer once
+        tracer = RayTracer(scene, workers=1)
     with open_workers(settings.workers if workers is None else workers) as workers:
-        here = passes.runs_while_workers_start(settings, plan, workers)
-        if here:
-            workers.start(wait=False)             # they start while pass 1 runs here
-        else:
-            with timer("starting the workers"):
-                workers.start()
-        maps, report = passes.build_maps(context, settings, plan, timer, seeds, progress,
-                                         1 if here else workers)
-        if here:
-            report.append(f"pass 1: in this process while the {workers} start")
-            with timer("waiting for the workers"):
-                workers.start()
+        with timer("starting the workers"):
+            workers.start()
+        # Pass 1: photon scattering (1A-1C) and the caustic map (2D)
+        maps = build_maps(scene, tracer, settings, plan, seeds=seeds, timer=timer,
+                          progress=progress, workers=workers)
+        # Pass 2: rendering, the eye rays (2A-2D)
         camera = scene.camera.resized(settings.width, settings.height)
-        query_threads = 1 if worker_count(workers) > 1 else -1     # the workers share the cores
+        query_threads = 1 if workers.workers > 1 else -1     # the workers share the cores
         context = PassContext(scene, camera=camera, settings=settings, plan=plan,
-                              maps=maps.for_rendering,
-                              query_threads=query_threads).with_tracer(context.tracer)
+                              maps=maps.for_eye_rays(), query_threads=query_threads)
+        context = context.with_tracer(tracer)
         with timer("rendering pass"):
             components, worker_seconds = rendering_pass(context, seeds[1], progress, workers)
     timer.add(worker_seconds)
     image = sum(components[name] for name in COMPONENTS)
     check_finite(image, f"render of {scene.name}")
-    return RenderResult(image.astype(np.float32), settings, list(plan.lines) + report,
-                        timer.seconds, maps.photon_stats, maps.global_map, maps.caustic_map,
-                        maps.caustic_stats,
-                        {name: value.astype(np.float32) for name, value in components.items()},
-                        worker_seconds)
+    components = {name: value.astype(np.float32) for name, value in components.items()}
+    return RenderResult(image.astype(np.float32), settings,
+                        list(plan.lines) + stored_lines(maps, plan), timer.seconds,
+                        photon_stats=maps.photon_stats, photon_map=maps.global_map,
+                        caustic_map=maps.caustic_map, caustic_stats=maps.caustic_stats,
+                        components=components, worker_seconds=worker_seconds)
 
 
 # Pass 2: eye rays, a tile of pixels (with all their samples) at a time
@@ -163,18 +155,19 @@ def rendering_pass(context, seed, progress, workers):
     components : dict of name to (height, width, 3) float64, each term's pixel means
     worker_seconds : dict, the seconds of each part, added up over the tiles
     """
-    camera, settings = context.camera, context.settings
+    camera = context.camera
     count = camera.width * camera.height
     starts = range(0, count, TILE)
     tiles = [Tile(start, min(start + TILE, count), tile_seed)
              for start, tile_seed in zip(starts, seed.spawn(len(starts)))]
     with progress_bar(progress, count, "pixels") as bar:
+        def report(tile):
+            bar(tile.stop - tile.start)
         results = run_tasks(render_tile, context, tiles, workers=workers,
-                            progress=None if bar is None else
-                            (lambda tile: bar(tile.stop - tile.start)))
+                            progress=None if bar is None else report)
     components = {}
     for name in COMPONENTS:
-        total = np.concatenate([sums[name] for sums, _ in results]) / settings.spp
+        total = np.concatenate([sums[name] for sums, _ in results]) / context.settings.spp
         components[name] = total.reshape(camera.height, camera.width, 3)
     worker_seconds = Timer()
     for _, seconds in results:
@@ -191,14 +184,15 @@ def render_tile(context, tile):
     seconds : dict, the seconds of each pass in this tile
     """
     rng = np.random.default_rng(tile.seed)
-    settings, timer = context.settings, Timer()
+    settings = context.settings
+    timer = Timer()
     pixels = tile.stop - tile.start
     pixel = np.repeat(np.arange(pixels), settings.spp)           # (pixels * spp,)
     lookup = np.tile(np.arange(settings.spp) < settings.gather_spp, pixels)
     components = Components(pixels)
     with timer("eye rays"):
-        origin, direction = context.camera.generate_rays(tile.start + pixel,
-                                                         rng.random((len(pixel), 2)))
+        jitter = rng.random((len(pixel), 2))
+        origin, direction = context.camera.generate_rays(tile.start + pixel, jitter)
     follow_eye_rays(context, origin, direction, pixel, lookup, components, timer, rng=rng)
     return components.sums, timer.seconds
 
@@ -209,16 +203,21 @@ def follow_eye_rays(context, origin, direction, pixel, lookup, components, timer
     ``pixel`` (n,) is each ray's pixel in ``components``; ``lookup`` (n,) whether its sample
     looks the photon maps up.
     """
-    scene, tracer, settings = context.scene, context.tracer, context.settings
+    scene = context.scene
+    tracer = context.tracer
+    max_depth = context.settings.max_depth
     weight = np.ones((len(pixel), 3))          # the eye ray's throughput
-    for depth in range(settings.max_depth + 1):
+    for depth in range(max_depth + 1):
         with timer("eye rays" if depth == 0 else "specular rays"):
             hits = tracer.intersect(origin, direction)
         index = np.flatnonzero(hits.hit)
         if len(index) == 0:
             break
-        hits, direction = hits.select(index), take(direction, index)
-        weight, pixel, lookup = take(weight, index), pixel[index], lookup[index]
+        hits = hits.select(index)
+        direction = take(direction, index)
+        weight = take(weight, index)
+        pixel = pixel[index]
+        lookup = lookup[index]
         through_specular = depth > 0
 
         # Emitters show their radiance, on the side they emit to
@@ -227,22 +226,23 @@ def follow_eye_rays(context, origin, direction, pixel, lookup, components, timer
         components.add("emitted", through_specular, pixel, weight * emitted)
 
         # The diffuse part: direct light, caustics and indirect light
-        rho_d = take(scene.diffuse, hits.material)
-        diffuse = np.flatnonzero(channel_max(rho_d) > 0)
+        diffuse = np.flatnonzero(np.take(scene.is_diffuse, hits.material))
         if len(diffuse):
             shaded = hits.select(diffuse)
             shading, geometric = shaded.facing(take(direction, diffuse))   # to the eye
-            points = ShadingPoints(shaded, shading, geometric, take(rho_d, diffuse),
+            rho_d = take(scene.diffuse, shaded.material)
+            points = ShadingPoints(shaded, shading, geometric, rho_d,
                                    take(weight, diffuse), pixel[diffuse], lookup[diffuse],
                                    through_specular)
             shade_diffuse(context, points, components, timer, rng=rng)
 
         # Mirrors and glass: the ray tracer, recursively (2B)
-        if depth == settings.max_depth or not context.plan.specular:
+        if depth == max_depth or not context.plan.specular:
             break
         follow = split_rays if depth < SPLIT_DEPTH else one_branch_rays
         origin, direction, weight, parent = follow(scene, tracer, hits, direction, weight,
                                                    rng=rng)
-        pixel, lookup = pixel[parent], lookup[parent]
+        pixel = pixel[parent]
+        lookup = lookup[parent]
         if len(origin) == 0:
             break

@@ -46,7 +46,9 @@ from .support.optics import dielectric_interface, mirror_direction
 from .support.sampling import channel_max, diffuse_bounce, take
 from .support.trace import offset_origin
 
-DIRECT, CAUSTIC, INDIRECT = 0, 1, 2        # path types of a stored photon
+DIRECT = 0  # path types of a stored photon
+CAUSTIC = 1
+INDIRECT = 2
 PATH_NAMES = {DIRECT: "direct (L D)", CAUSTIC: "caustic (L S+ D)",
               INDIRECT: "indirect (L ..D D)"}
 DIFFUSE, SPECULAR, REFRACTED, ABSORBED, ESCAPED = range(5)   # what happens at a hit
@@ -118,7 +120,10 @@ def roulette_probabilities(power, diffuse, specular, transmission):
         if reflectance is None:
             return np.zeros(len(power))
         return channel_max(reflectance * power) / safe_peak
-    p_d, p_s, p_t = share(diffuse), share(specular), share(transmission)
+
+    p_d = share(diffuse)
+    p_s = share(specular)
+    p_t = share(transmission)
     total = np.maximum(p_d + p_s + p_t, 1.0)
     return p_d / total, p_s / total, p_t / total
 
@@ -150,7 +155,7 @@ class Flight:
     direction: np.ndarray        # (n, 3) float64, unit
     power: np.ndarray            # (n, 3) float64 [W]
     path: np.ndarray             # (n,) uint8, DIRECT, CAUSTIC or INDIRECT so far
-    photon: np.ndarray           # (n,) uint16 or int64, its row in the emitted ``photons``
+    photon: np.ndarray           # (n,) int64, its row in the emitted ``photons``
 
     def __len__(self):
         return len(self.photon)
@@ -173,37 +178,30 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
     records : PhotonRecords, one row per diffuse hit, sorted by photon, then by bounce
     stats : ScatterStats
     """
-    stores = channel_max(scene.diffuse) > 0.0      # (M,) a diffuse part: photons are stored
     # rho_d, rho_s, rho_t of each material; a part no material has is left out (P = 0)
     parts = [table if np.any(table > 0.0) else None
              for table in (scene.diffuse, scene.specular, scene.transmission)]
     tally = np.zeros(5, dtype=np.int64)         # photons per outcome: DIFFUSE ... ESCAPED
     escaped_power = np.zeros(3)
     first_specular = 0
-    # photon numbers in the smallest type that holds them: NumPy sorts 16-bit keys by radix
-    number_type = np.uint16 if len(photons) <= 1 << 16 else np.int64
     flight = Flight(photons.position, photons.direction, photons.power,
                     np.full(len(photons), DIRECT, dtype=np.uint8),
-                    np.arange(len(photons), dtype=number_type))
-    # every bounce's rays, whole (nothing is copied per bounce), and which rows are stored
-    records, stored_rows, stored_photon, first_row = [], [], [], 0
+                    np.arange(len(photons), dtype=np.int64))
+    log = RecordLog()
     for bounce in range(max_bounces):
         if len(flight) == 0:
             break
         hits = tracer.intersect(flight.origin, flight.direction)
         material = np.where(hits.hit, hits.material, 0)
         facing = hits.facing(flight.direction)           # (shading, geometric) normals
-        stored = np.flatnonzero(np.take(stores, material) & hits.hit)
-        records.append(PhotonRecords(
-            hits.position, flight.direction, flight.power, facing[0],
-            np.full(len(flight), min(bounce, MAX_BOUNCE_COUNT), np.uint8), flight.path))
-        stored_rows.append(stored + first_row)
-        first_row += len(flight)
-        stored_photon.append(np.take(flight.photon, stored))
+
+        # A record at every hit on a surface with a diffuse part (1C)
+        stored = np.flatnonzero(np.take(scene.is_diffuse, material) & hits.hit)
+        log.add(hits.position, flight, facing[0], bounce, stored)
 
         # Russian roulette: absorbed, reflected or refracted (or escaped: no hit)
-        probabilities = roulette_probabilities(flight.power, *(
-            None if table is None else take(table, material) for table in parts))
+        reflectances = [None if table is None else take(table, material) for table in parts]
+        probabilities = roulette_probabilities(flight.power, *reflectances)
         outcome = roulette(*probabilities, rng.random(len(flight)))
         escaped = np.flatnonzero(~hits.hit)
         outcome[escaped] = ESCAPED
@@ -215,10 +213,7 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
         flight = scatter_survivors(scene, tracer, hits, facing, material, flight, outcome,
                                    probabilities, rng=rng)
 
-    # The stored rows, taken once: each photon's together, in the order it made them
-    order = np.argsort(np.concatenate(stored_photon), kind="stable") if records else None
-    rows = None if order is None else np.take(np.concatenate(stored_rows), order)
-    records = PhotonRecords.concatenate(records, rows)
+    records = log.records()
     stats = ScatterStats(
         emitted=len(photons), emitted_power=photons.power.sum(axis=0), stored=len(records),
         diffuse=int(tally[DIFFUSE]), specular=int(tally[SPECULAR]),
@@ -227,6 +222,39 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
         escaped_power=escaped_power, cut=len(flight), cut_power=flight.power.sum(axis=0),
         max_bounces=max_bounces)
     return records, stats
+
+
+class RecordLog:
+    """The records of a photon pass, bounce by bounce, and in photon order at the end.
+
+    Bookkeeping, handed out written: each bounce's arrays are kept whole (nothing is
+    copied per bounce) with the rows that are stored, and the stored rows are taken once,
+    at the end, each photon's records together in the order it made them.
+    """
+
+    def __init__(self):
+        self.bounces = []          # PhotonRecords of every row of each bounce
+        self.rows = []             # (s,) int64, the stored rows, counted over all bounces
+        self.photons = []          # (s,) int64, their photons
+        self.first_row = 0
+
+    def add(self, position, flight, normal, bounce, stored):
+        """The hits of one bounce: ``position`` (n, 3) of the photons of ``flight``, with
+        the unit ``normal`` (n, 3) on their side; ``stored`` (s,) the rows to keep."""
+        count = np.full(len(flight), min(bounce, MAX_BOUNCE_COUNT), np.uint8)
+        self.bounces.append(PhotonRecords(position, flight.direction, flight.power, normal,
+                                          count, flight.path))
+        self.rows.append(stored + self.first_row)
+        self.photons.append(np.take(flight.photon, stored))
+        self.first_row += len(flight)
+
+    def records(self):
+        """PhotonRecords of the stored rows, sorted by photon, then by bounce."""
+        if not self.bounces:
+            return PhotonRecords.concatenate([])
+        order = np.argsort(np.concatenate(self.photons), kind="stable")
+        rows = np.take(np.concatenate(self.rows), order)
+        return PhotonRecords.concatenate(self.bounces, rows)
 
 
 # Assignment 1B.5
@@ -242,25 +270,24 @@ def scatter_survivors(scene, tracer, hits, facing, material, flight, outcome, pr
     """
     counts = np.bincount(outcome, minlength=5)
     order = np.argsort(outcome, kind="stable")[:counts[:ABSORBED].sum()]
-    d, s = counts[DIFFUSE], counts[DIFFUSE] + counts[SPECULAR]
+    d = counts[DIFFUSE]
+    s = d + counts[SPECULAR]
     lobes = {DIFFUSE: slice(0, d), SPECULAR: slice(d, s), REFRACTED: slice(s, len(order))}
+    tables = {DIFFUSE: scene.diffuse, SPECULAR: scene.specular, REFRACTED: scene.transmission}
     material = np.take(material, order)
-    probability = np.concatenate([np.take(p, order[lobes[k]])
-                                  for k, p in zip(lobes, probabilities)])
-    reflectance = np.concatenate([take(table, material[lobes[k]]) for k, table in
-                                  zip(lobes, (scene.diffuse, scene.specular,
-                                              scene.transmission))])
+    probability = np.concatenate([np.take(probabilities[lobe], order[lobes[lobe]])
+                                  for lobe in lobes])
+    reflectance = np.concatenate([take(tables[lobe], material[lobes[lobe]]) for lobe in lobes])
     # the hit points become the new rays' origins, moved off the surface lobe by lobe
     origin = take(hits.position, order)
     leaving = np.empty_like(origin)
     # Diffuse: a cosine-weighted direction about the shading normal, on the arriving side,
     # leaving from that side of the facet (the bounce keeps w . n_g >= 0)
     k = lobes[DIFFUSE]
+    shading = take(facing[0], order[k])
     geometric = take(facing[1], order[k])
-    shading = geometric if facing[0] is facing[1] else take(facing[0], order[k])
     leaving[k] = diffuse_bounce(shading, geometric, rng.random((d, 2)))
-    geometric *= tracer.epsilon             # now the step off the surface, epsilon n_g
-    origin[k] += geometric
+    origin[k] += tracer.epsilon * geometric       # the step off the surface, epsilon n_g
     # Specular and refracted: a mirror (about the smooth normal, kept above the surface),
     # or a dielectric that reflects or refracts by the Fresnel equations
     for lobe in (SPECULAR, REFRACTED):
@@ -268,13 +295,14 @@ def scatter_survivors(scene, tracer, hits, facing, material, flight, outcome, pr
         if counts[lobe] == 0:
             continue
         arriving = take(flight.direction, order[k])
-        shading, geometric = take(hits.shading_normal, order[k]), take(hits.geometric_normal,
-                                                                       order[k])
+        shading = take(hits.shading_normal, order[k])
+        geometric = take(hits.geometric_normal, order[k])
         if lobe == SPECULAR:
             leaving[k] = mirror_direction(arriving, shading, geometric)
         else:
-            leaving[k] = dielectric_bounce(arriving, shading, geometric, np.take(
-                scene.ior, material[k]), rng.random(counts[lobe]))
+            ior = np.take(scene.ior, material[k])
+            leaving[k] = dielectric_bounce(arriving, shading, geometric, ior,
+                                           rng.random(counts[lobe]))
         origin[k] = offset_origin(origin[k], geometric, leaving[k], tracer.epsilon)
     # The path type of the photons that go on: a diffuse bounce makes it INDIRECT
     path = np.take(flight.path, order)

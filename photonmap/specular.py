@@ -18,13 +18,14 @@ Beyond the lecture, two ways to keep the number of rays bounded, both unbiased:
   bounces (:func:`split_rays`); deeper, one branch goes on (:func:`one_branch_rays`),
   the reflected one with probability ``P_r = max(w_r) / (max(w_r) + max(eta^2 w_t))``,
   its weight divided by that probability: the branches' shares of the flux,
-  ``rho_s + rho_t F`` and ``rho_t (1 - F)`` (:func:`support.optics.choose_branch`).
-  Choosing by the radiance weights instead, whose 1/eta^2 is 16 for a ray leaving glass
-  of n = 4, gave single pixels at 31-35 times the radiance of the white furnace in
-  ``tests/test_stability.py``. So an eye ray makes at most 2^SPLIT_DEPTH = 8 rays at
-  any depth, and at most ``1 + 2 + 4 + 8 (max_depth - 2)`` in all (71 at max_depth 10),
-  where splitting at every bounce could make 2^max_depth at the last. The first three
-  bounces, where nearly all of the light through glass is, are followed exactly;
+  ``rho_s + rho_t F`` and ``rho_t (1 - F)`` (:func:`support.optics.choose_branch`), not
+  of the radiance weights, whose 1/eta^2 (16 for a ray leaving glass of n = 4) has
+  nothing to do with where the light goes and would make rare rays very heavy
+  (``tests/test_stability.py`` holds a white furnace with such glass to its closed form).
+  So an eye ray makes at most 2^SPLIT_DEPTH = 8 rays at any depth, and at most
+  ``1 + 2 + 4 + 8 (max_depth - 2)`` in all (71 at max_depth 10), where splitting at
+  every bounce could make 2^max_depth at the last. The first three bounces, where nearly
+  all of the light through glass is, are followed exactly;
 - a branch whose weight falls below ``ROULETTE_WEIGHT`` goes on only with probability
   weight / ROULETTE_WEIGHT, its weight divided by that probability (Russian roulette).
 """
@@ -61,7 +62,8 @@ def split_rays(scene, tracer, hits, direction, weight, *, rng):
     new_weight = np.concatenate([weight * w_r, weight * w_t])
     branch = np.concatenate([np.arange(len(hits))] * 2)     # the hit each branch leaves
     keep = roulette_survivors(new_weight, rng=rng)
-    branch, new_direction = branch[keep], new_direction[keep]
+    branch = branch[keep]
+    new_direction = new_direction[keep]
     return (tracer.leave(hits.select(branch), new_direction), new_direction,
             new_weight[keep], shiny[branch])
 
@@ -69,31 +71,60 @@ def split_rays(scene, tracer, hits, direction, weight, *, rng):
 def one_branch_rays(scene, tracer, hits, direction, weight, *, rng):
     """One ray for each hit on a mirror or glass: the reflected or the refracted one.
 
+    :func:`choose_one_branch`, then Russian roulette on the faint rays. Parameters and
+    returns are those of :func:`split_rays`.
+    """
+    shiny, hits, new_direction, new_weight = choose_one_branch(scene, hits, direction,
+                                                               weight, rng=rng)
+    keep = roulette_survivors(new_weight, rng=rng)
+    hits = hits.select(keep)
+    new_direction = new_direction[keep]
+    return (tracer.leave(hits, new_direction), new_direction, new_weight[keep],
+            shiny[keep])
+
+
+def choose_one_branch(scene, hits, direction, weight, *, rng):
+    """The branch each hit on a mirror or glass goes on along, and its weight.
+
     The reflected branch is taken with probability
     P_r = max(w_r) / (max(w_r) + max(eta^2 w_t)), by the branches' shares of the flux
     (:func:`support.optics.choose_branch`), the refracted one otherwise, and the weight
-    of the one taken is divided by its probability. Parameters and returns are those of
-    :func:`split_rays`.
+    of the one taken is divided by its probability. The eye rays' deeper bounces and the
+    gather rays of final gathering both go on this way.
+
+    Parameters
+    ----------
+    scene : Scene
+    hits : support.trace.Hits, where the rays hit (n)
+    direction : (n, 3) float64, the rays' directions
+    weight : (n, 3) float64, their throughput
+    rng : numpy.random.Generator
+
+    Returns
+    -------
+    shiny : (m,) int64, the rays (indices into ``hits``) that go on
+    hits : support.trace.Hits, their hits (m)
+    new_direction : (m, 3) float64
+    new_weight : (m, 3) float64
     """
     shiny, hits, reflected, w_r, refracted, w_t, eta = branches(scene, hits, direction)
     alive = np.flatnonzero(np.maximum(w_r, w_t).max(axis=1) > 0.0)
-    shiny, hits = shiny[alive], hits.select(alive)
+    shiny = shiny[alive]
+    hits = hits.select(alive)
     take_reflected, probability = choose_branch(w_r[alive], w_t[alive], eta[alive],
                                                 rng.random(len(alive)))
     take_reflected = take_reflected[:, None]
     new_direction = np.where(take_reflected, reflected[alive], refracted[alive])
     new_weight = (weight[shiny] * np.where(take_reflected, w_r[alive], w_t[alive])
                   / probability[:, None])
-    keep = roulette_survivors(new_weight, rng=rng)
-    hits, new_direction = hits.select(keep), new_direction[keep]
-    return (tracer.leave(hits, new_direction), new_direction, new_weight[keep], shiny[keep])
+    return shiny, hits, new_direction, new_weight
 
 
 def branches(scene, hits, direction):
     """The hits on mirrors and glass (their indices ``shiny`` and :class:`Hits`) and their
     two branches: reflected (m, 3), w_r (m, 3), refracted (m, 3), w_t (m, 3), and the
     refraction's eta (m,)."""
-    shiny = np.flatnonzero(scene.specular_material[hits.material])
+    shiny = np.flatnonzero(np.take(scene.is_specular, hits.material))
     hits = hits.select(shiny)
     material = hits.material
     return (shiny, hits) + specular_branches(

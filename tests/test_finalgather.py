@@ -26,7 +26,6 @@ from photonmap.gather import irradiance_estimate
 from photonmap.measure import closed_form
 from photonmap.passes import photon_pass
 from photonmap.scene import scene_from_dict
-from photonmap.store import PhotonMap
 from photonmap.support.geometry import face_normals, triangle_areas
 from photonmap.support.sampling import dot
 from photonmap.support.texels import TexelGrid, texel_centroids, texel_index
@@ -120,7 +119,7 @@ def cornell_photons():
     scene = load_scene("cornell")
     tracer = RayTracer(scene, workers=2)
     packed, _ = photon_pass(scene, 20_000, seed=4, tracer=tracer)
-    return scene, tracer, PhotonMap.from_packed(packed)
+    return scene, tracer, packed
 
 
 def test_texel_irradiance_is_flux_over_area_by_brute_force(cornell_photons):
@@ -195,7 +194,7 @@ def test_texel_counts_under_a_point_light_are_poisson_about_the_closed_form():
         diffuse=1e-6))                                   # stores photons, reflects none
     tracer = RayTracer(scene, workers=2)
     packed, _ = photon_pass(scene, 200_000, seed=3, tracer=tracer)
-    photon_map = PhotonMap.from_packed(packed, packed.bounces == 0)
+    photon_map = packed.select(packed.bounces == 0)
     phi = photon_map.power[0, 0].astype(np.float64)
     assert np.allclose(photon_map.power[:, 0], phi, rtol=1e-6)
     texels = precompute_irradiance(scene, tracer, photon_map, k=400)
@@ -242,7 +241,7 @@ def test_final_gather_is_lamberts_formula_over_the_texels():
     scene = open_room()
     tracer = RayTracer(scene, workers=2)
     packed, _ = photon_pass(scene, 50_000, seed=2, tracer=tracer)
-    texels = precompute_irradiance(scene, tracer, PhotonMap.from_packed(packed), k=50)
+    texels = precompute_irradiance(scene, tracer, packed, k=50)
     grid = texels.grid
     x = np.array([0.3, -1.0, -0.2])
     floor = np.array([0.0, 1.0, 0.0])
@@ -290,7 +289,7 @@ def test_furnace_with_final_gathering_is_unbiased(rho, spread):
     seeds = range(1, 7)
     means = [render(scene, RenderSettings(
         photons=50_000, k=20, spp=4, gather_rays=64, width=16, height=16, seed=seed,
-        mode="components")).components["indirect"][..., 0].mean() for seed in seeds]
+    )).components["indirect"][..., 0].mean() for seed in seeds]
     exact = closed_form.furnace_radiance(rho, 1.0, 1.0)
     low, high = closed_form.furnace_bounds(scene)
     margin = max(high[0] - exact, exact - low[0]) / exact            # relative

@@ -19,7 +19,7 @@ from photonmap.emit import emit_photons, photon_counts
 from photonmap.render import RenderSettings, render
 from photonmap.scatter import CAUSTIC, DIRECT, trace_photons
 from photonmap.scene import load_scene, scene_from_dict
-from photonmap.store import SAVED, PackedPhotons, PhotonMap, pack_records
+from photonmap.store import SAVED, PhotonMap, pack_records
 from photonmap.support.trace import RayTracer
 
 pytestmark = [pytest.mark.step_1A, pytest.mark.step_1B, pytest.mark.step_1C]
@@ -43,7 +43,7 @@ def notebook_chain(scene, count, seed, max_bounces=passes.DEFAULT_MAX_BOUNCES):
                                part=slice(start, start + passes.PHOTON_CHUNK))
         records, _ = trace_photons(scene, tracer, photons, rng=rng, max_bounces=max_bounces)
         parts.append(pack_records(records))
-    return PackedPhotons.join(parts)
+    return PhotonMap.join(parts)
 
 
 def test_the_pass_is_the_notebooks_chain_bit_for_bit():
@@ -81,7 +81,7 @@ def test_the_renderer_keeps_the_passes_photons():
     photons, stats = passes.photon_pass(scene, 20_000,
                                         seed=np.random.SeedSequence(11).spawn(3)[0])
     assert stats.stored == result.photon_stats.stored == len(photons)
-    assert_same_photons(result.photon_map, PhotonMap.from_packed(photons))
+    assert_same_photons(result.photon_map, photons)
 
 
 def three_lights():
@@ -139,7 +139,7 @@ def caustic_chain(scene, count, seed):
                               chunk.target, chunk.n, rng=rng, offset=tracer.epsilon)
         records, _ = trace_photons(scene, tracer, photons, rng=rng)
         parts.append(pack_records(records, records.path == CAUSTIC))
-    return PackedPhotons.join(parts)
+    return PhotonMap.join(parts)
 
 
 def test_the_caustic_pass_is_its_chain_and_keeps_only_caustic_paths():

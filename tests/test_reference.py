@@ -128,6 +128,26 @@ def test_white_furnace_hides_lossless_balls(ball):
     assert np.all(np.abs(centre_mean - 2.0) <= 3.0 * centre_error)
 
 
+def test_an_emitter_inside_glass_shows_one_over_n_squared():
+    # The renderer's test (tests/test_specular.py) for the path tracer: the camera outside
+    # a glass block of n = 1.5, an emitter (L_e = 2) inside it. An eye ray enters with
+    # probability 1 - F (F = 0.04 at normal incidence) and its radiance takes 1/n^2, or
+    # reflects off and sees nothing: L = L_e (1 - F) / n^2 = 0.853, where a path tracer
+    # without the 1/n^2 shows 1.92. Against the replicates' standard error, 4 of them.
+    scene = scene_from_dict({
+        "camera": {"position": [0, 0, 5], "look_at": [0, 0, 0], "fov": 2,
+                   "width": 4, "height": 4},
+        "materials": {"lamp": {"emission": 2.0}, "glass": {"transmission": 1.0, "ior": 1.5}},
+        "shapes": [{"type": "rectangle", "material": "lamp", "scale": 10},
+                   {"type": "cube", "material": "glass", "scale": 2}]},
+        path="emitter-in-glass.toml")
+    result = path_trace(scene, 256, seed=3, workers=1)
+    mean, error = image_mean_and_error(result)
+    expected = 2.0 * (1 - ((1.5 - 1) / (1.5 + 1)) ** 2) / 1.5 ** 2
+    assert np.all(np.abs(mean - expected) <= 4.0 * error + 1e-9), (mean, error, expected)
+    assert np.all(error < 0.01 * expected)        # the bound is tight enough to tell
+
+
 def test_cornell_error_is_the_path_tracers_own_noise():
     # Against Mitsuba's 8192-spp reference, block-averaged to 32x32 (a box-filtered pixel
     # is the mean of the pixels inside it, so this is exact), the relative MSE of an

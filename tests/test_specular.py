@@ -216,12 +216,12 @@ def test_components_add_up_to_the_image_and_the_cli_writes_them(tmp_path, capsys
     scene = load_scene("cornell-spheres")
     result = render(scene, RenderSettings.for_scene(
         scene, photons=5_000, caustic_photons=5_000, spp=2, gather_rays=4, width=24,
-        height=24, mode="components"))
+        height=24))
     assert set(result.components) == set(COMPONENTS)
     assert np.allclose(sum(result.components.values()), result.image, atol=1e-5)
     for name in ("emitted", "direct", "specular", "caustics", "indirect"):
         assert result.components[name].max() > 0, name
-    status = main(["render", "cornell-spheres", "--mode", "components", "--photons", "2000",
+    status = main(["render", "cornell-spheres", "--components", "--photons", "2000",
                    "--caustic-photons", "2000", "--spp", "1", "--size", "8x8",
                    "--no-progress", "--out", str(tmp_path / "spheres.png")])
     assert status == 0
@@ -268,7 +268,7 @@ def test_one_branch_picks_by_flux_so_rays_leaving_dense_glass_keep_their_weight(
     origin = np.tile([0.0, 0.0, 1.0], (n, 1))               # the front ball's centre
     direction = np.tile([0.0, 0.0, 1.0], (n, 1))
     hits = tracer.intersect(origin, direction)
-    assert np.all(scene.specular_material[hits.material])
+    assert np.all(scene.is_specular[hits.material])
     material = hits.material
     reflected, w_r, refracted, w_t, eta = specular_branches(
         direction, hits.shading_normal, hits.geometric_normal, scene.specular[material],
@@ -358,7 +358,7 @@ def test_one_branch_keeps_the_expected_weight_of_each_branch():
     origin = np.tile([0.8 * np.sin(angle), 0.0, 2.5], (n, 1))
     direction = np.tile([0.0, 0.0, -1.0], (n, 1))
     hits = tracer.intersect(origin, direction)
-    assert np.all(scene.specular_material[hits.material])
+    assert np.all(scene.is_specular[hits.material])
     weight = np.ones((n, 3))
     _, new_direction, new_weight, parent = one_branch_rays(
         scene, tracer, hits, direction, weight, rng=np.random.default_rng(3))

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from photonmap.scatter import PhotonRecords
+from photonmap.store import SAVED
 
 pytestmark = pytest.mark.step_1C     # the lecture's step 1C (pytest -m step_1C)
 
@@ -54,16 +55,30 @@ def test_a_mask_selects_photons(store):
     assert np.all(photon_map.bounces >= 1)
 
 
-@pytest.mark.assignment("1C.1", "1C.3", "1C.4")
-def test_bytes_per_photon_add_up(store):
-    records = random_records(5000)
-    photon_map = store.PhotonMap.from_records(records)
-    arrays, tree, total = photon_map.bytes_per_photon()
-    assert arrays > 0 and tree > 0
-    assert total == pytest.approx(arrays + tree)
-    # cKDTree keeps at least a float64 copy of the points and an index: 32 bytes
-    assert tree >= 32
-    assert arrays * len(photon_map) == pytest.approx(photon_map.array_bytes())
+@pytest.mark.assignment("1C.4")
+def test_bytes_per_photon_are_what_the_docstring_states(store):
+    """store.py's table: 55 to 62 bytes a photon, measured for the Cornell box's photons.
+    The arrays are counted by NumPy; the kd-tree's nodes, which SciPy does not show, by
+    the memory a fresh process gains while it builds the tree; a float64 copy of the
+    points (24 bytes more) or a float64 power (12 more) would break the bound."""
+    from photonmap import load_scene
+    from photonmap.passes import photon_pass
+    from photonmap.support.memory import tree_node_bytes
+
+    photons, _ = photon_pass(load_scene("cornell"), 200_000, seed=1)     # the default
+    photon_map = store.PhotonMap(*(getattr(photons, name) for name in SAVED))
+    n = len(photon_map)
+    arrays, tree = photon_map.bytes_per_photon()
+    # what NumPy counts, field by field: power 12, two codes 3 + 3, bounces and path 1 + 1
+    assert arrays == pytest.approx(12 + 3 + 3 + 1 + 1)
+    assert photon_map.tree.data.nbytes == 24 * n                  # the positions, not copied
+    assert np.shares_memory(photon_map.tree.data, photon_map.position)
+    assert tree == pytest.approx(24 + 8)                          # the points and the index
+    nodes = tree_node_bytes(photon_map.position)
+    if np.isnan(nodes):
+        pytest.skip("no /proc/self/statm: the tree's nodes cannot be measured here")
+    assert 3.0 < nodes < 10.0, nodes
+    assert 55.0 <= arrays + tree + nodes <= 62.0, (arrays, tree, nodes)
 
 
 @pytest.mark.assignment("1C.1", "1C.2", "1C.3", "1C.4")

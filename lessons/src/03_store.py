@@ -34,6 +34,7 @@ from photonmap import emit, load_scene, scatter
 
 from photonmap.teach import plots
 from photonmap import store            # the module under study (exercise 1: your own)
+from photonmap.support.memory import tree_node_bytes
 from photonmap.support.trace import RayTracer
 
 rng = np.random.default_rng(4)         # the one seed of this notebook
@@ -93,7 +94,9 @@ plt.show()
 # %% [markdown]
 # ## 3. Bytes per photon
 #
-# What each photon costs here (`PhotonMap.bytes_per_photon` adds it up):
+# What each photon costs here (`PhotonMap.bytes_per_photon` adds up what NumPy counts;
+# the kd-tree's nodes, which SciPy does not show, are measured below by the memory this
+# process gains while a tree is built):
 #
 # - position: the kd-tree's own float64 copy of the points *is* the map's position array,
 #   24 bytes (cKDTree copies to float64 whatever it is given);
@@ -112,9 +115,10 @@ plt.show()
 # %%
 n = len(photon_map)
 tree = photon_map.tree
+node_bytes = tree_node_bytes(photon_map.position)     # measured in a fresh process
 # (what it stores, bytes a photon) for three ways of keeping a photon
 ours = [("position", tree.data.nbytes / n),            # the tree's float64 points
-        ("tree", (tree.indices.nbytes + tree.size * store.NODE_BYTES) / n),
+        ("tree", tree.indices.nbytes / n + node_bytes),  # its index and its nodes
         ("power", photon_map.power.nbytes / n),          # float32 RGB
         ("direction", photon_map.direction_code.nbytes / n),
         ("normal", photon_map.normal_code.nbytes / n),
@@ -122,9 +126,9 @@ ours = [("position", tree.data.nbytes / n),            # the tree's float64 poin
 jensen = [("position", 12), ("power", 4), ("direction", 2), ("flags", 2)]
 naive = [("position", 24), ("power", 24), ("direction", 24), ("normal", 24), ("flags", 2),
          ("tree", 32)]                                   # float64 records + cKDTree's copy
-print(f"bytes_per_photon() = (arrays, tree, total) = "
-      f"{tuple(round(b, 1) for b in photon_map.bytes_per_photon())}")
-assert abs(sum(size for _, size in ours) - photon_map.bytes_per_photon()[2]) < 1e-9
+arrays, tree_arrays = photon_map.bytes_per_photon()
+print(f"bytes_per_photon() = (arrays, tree points and index) = ({arrays:.1f}, "
+      f"{tree_arrays:.1f}); the tree's nodes, measured: {node_bytes:.1f}")
 
 kinds = {"position": "tab:blue", "power": "tab:orange", "direction": "tab:green",
          "normal": "tab:purple", "tree": "tab:gray", "flags": "tab:brown"}

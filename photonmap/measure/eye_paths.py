@@ -13,9 +13,10 @@ steps once:
   power), the survivors weighted rho_x / P_x; or, where no path may be absorbed, the
   same P_x scaled to add up to 1;
 - the new directions (:func:`bounce_directions`): cosine-weighted about the shading
-  normal (``sampling.diffuse_bounce``), mirrored (``optics.reflect``), or reflected with the
-  Fresnel probability F and refracted otherwise (:func:`dielectric_bounce`), a refracted
-  eye ray's radiance taking 1/eta^2 (``optics.radiance_scale``): eye rays carry radiance.
+  normal (``sampling.diffuse_bounce``), mirrored (``optics.mirror_direction``), or
+  reflected with the Fresnel probability F and refracted otherwise
+  (``scatter.dielectric_bounce``, the photons' own), a refracted eye ray's radiance taking
+  1/eta^2 (``optics.radiance_scale``): eye rays carry radiance.
 """
 
 from dataclasses import dataclass
@@ -23,8 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..direct import direct_light
-from ..scatter import roulette_probabilities
-from ..support.optics import fresnel_dielectric, radiance_scale, reflect, refract
+from ..scatter import dielectric_bounce, roulette_probabilities
+from ..support.optics import mirror_direction, radiance_scale
 from ..support.sampling import channel_max, diffuse_bounce, dot, take
 
 
@@ -90,7 +91,9 @@ def choose_bounces(throughput, rho_d, rho_s, rho_t, *, absorb, rng):
     if not absorb:
         total = p_d + p_s + p_t
         total = np.where(total > 0.0, total, 1.0)
-        p_d, p_s, p_t = p_d / total, p_s / total, p_t / total
+        p_d = p_d / total
+        p_s = p_s / total
+        p_t = p_t / total
     xi = rng.random(len(throughput))
     diffuse = np.flatnonzero(xi < p_d)
     mirror = np.flatnonzero((xi >= p_d) & (xi < p_d + p_s))
@@ -103,49 +106,41 @@ def choose_bounces(throughput, rho_d, rho_s, rho_t, *, absorb, rng):
     return diffuse, mirror, dielectric, weight
 
 
-def dielectric_bounce(direction, normal, entering, ior, *, rng):
-    """Fresnel reflection or Snell refraction of eye rays through a smooth dielectric.
-
-    Parameters
-    ----------
-    direction : (n, 3) float64, the eye ray's direction of travel
-    normal : (n, 3) float64, unit shading normal on the side the ray comes from
-    entering : (n,) bool, the ray enters the material (comes from outside)
-    ior : (n,) float64, the material's index of refraction (the outside is 1)
-
-    Returns
-    -------
-    new_direction : (n, 3) float64
-    scale : (n,) float64, the radiance factor: 1 for a reflection (chosen with
-        probability F, weight F / F), 1/eta^2 for a refraction (probability 1 - F)
-    """
-    eta = np.where(entering, ior, 1.0 / ior)                   # n_t / n_i
-    fresnel = fresnel_dielectric(-dot(direction, normal), eta)
-    refracted, _ = refract(direction, normal, eta)
-    reflects = rng.random(len(direction)) < fresnel
-    new_direction = np.where(reflects[:, None], reflect(direction, normal), refracted)
-    return new_direction, np.where(reflects, 1.0, radiance_scale(eta))
-
-
 def bounce_directions(direction, normal, geometric, entering, ior, rows, weight, u, *,
                       rng):
     """The new directions of the rows ``rows = (diffuse, mirror, dielectric)`` (as
     :func:`choose_bounces` gives them), in that order; ``weight`` (k, 3), theirs, gains
     the refractions' 1/eta^2 in place; the diffuse bounces take their uniform numbers
-    from ``u`` (d, 2). ``ior`` is (n,), the others (n, 3) or (n,)."""
+    from ``u`` (d, 2). ``normal`` and ``geometric`` (n, 3) are turned to the side the
+    rays came from, ``entering`` (n,) says whether that is the front, and ``ior`` is (n,).
+
+    Mirrors and glass bounce as photons and eye rays do (``optics.mirror_direction``,
+    ``scatter.dielectric_bounce``); a ray that crossed the surface was refracted, and its
+    radiance takes 1/eta^2 (eye rays carry radiance).
+    """
     diffuse, mirror, dielectric = rows
     parts = []
     if len(diffuse):
         parts.append(diffuse_bounce(take(normal, diffuse), take(geometric, diffuse), u))
     if len(mirror):
-        parts.append(reflect(take(direction, mirror), take(normal, mirror)))
+        parts.append(mirror_direction(take(direction, mirror), take(normal, mirror),
+                                      take(geometric, mirror)))
     if len(dielectric):
-        through, scale = dielectric_bounce(take(direction, dielectric),
-                                           take(normal, dielectric),
-                                           np.take(entering, dielectric),
-                                           np.take(ior, dielectric), rng=rng)
+        arriving = take(direction, dielectric)
+        front = np.take(entering, dielectric)
+        side = np.where(front, 1.0, -1.0)[:, None]
+        outward = side * take(geometric, dielectric)         # the normals as they are wound
+        shading = side * take(normal, dielectric)
+        index = np.take(ior, dielectric)
+        through = dielectric_bounce(arriving, shading, outward, index,
+                                    rng.random(len(dielectric)))
+        crossed = dot(through, outward) * dot(arriving, outward) > 0.0
+        eta = np.where(front, index, 1.0 / index)                  # n_t / n_i
+        scale = np.where(crossed, radiance_scale(eta), 1.0)
         parts.append(through)
         weight[len(weight) - len(dielectric):] *= scale[:, None]
     if not parts:
         return np.zeros((0, 3))
-    return np.concatenate(parts) if len(parts) > 1 else parts[0]
+    if len(parts) == 1:
+        return parts[0]
+    return np.concatenate(parts)

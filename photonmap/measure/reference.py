@@ -1,8 +1,8 @@
 """The reference: an unbiased path tracer on the same ray tracer and scene.
 
 Photon mapping is biased; to measure its error the package needs answers that are not.
-Where a scene has no closed form (:mod:`photonmap.closed_form`), this path tracer is the
-ground truth. It solves the rendering equation
+Where a scene has no closed form (:mod:`photonmap.measure.closed_form`), this path tracer
+is the ground truth. It solves the rendering equation
 
     L(x -> w_o) = L_e(x -> w_o) + integral f_r(x, w_i, w_o) L(x <- w_i) cos(theta_i) dw_i
 
@@ -19,10 +19,11 @@ pixel filter, as the Mitsuba reference in ``tests/data/`` uses):
 
   times the shadow ray's visibility. An emitter reached by a diffuse bounce is not counted
   again: next-event estimation has already counted that light.
-- **Specular chains are followed**: a mirror reflects (``optics.reflect``); a dielectric
-  reflects with the Fresnel probability F and refracts otherwise (``optics.refract``), and
-  a refracted eye ray's radiance takes the factor 1/eta^2 (``optics.radiance_scale``):
-  eye rays carry radiance, not flux.
+- **Specular chains are followed**: a mirror reflects and a dielectric reflects with the
+  Fresnel probability F and refracts otherwise, as the photons do
+  (``optics.mirror_direction``, ``scatter.dielectric_bounce``), and a refracted eye ray's
+  radiance takes the factor 1/eta^2 (``optics.radiance_scale``): eye rays carry
+  radiance, not flux.
 - **Russian roulette** picks the next bounce at every hit from the third on
   (:data:`ROULETTE_FROM`), with Jensen's probabilities P_x = max(rho_x * beta) / max(beta)
   for the path throughput beta (scaled down if they add up to more than 1): diffuse,
@@ -32,23 +33,15 @@ pixel filter, as the Mitsuba reference in ``tests/data/`` uses):
   down, or a refraction scaled the radiance), so paths do not grow brighter as they go.
   At the first two hits the same P_x are scaled to add up to 1, so that no path is
   absorbed there (roulette at a path's first hit throws away the whole of a pixel's
-  indirect light with probability 1 - P, 0.43 on the red wall). Measured on ``cornell``
-  (32 spp, seed 3, one process; relative MSE less the reference's noise, times CPU
-  seconds, the median of 3 runs):
-
-      roulette from hit      1       2       3 (this)   4       5       7
-      rays per path          4.11    4.89    5.67       6.35    6.95    7.95
-      relative MSE           0.0131  0.0099  0.0085     0.0079  0.0077  0.0074
-      MSE x CPU seconds      0.108   0.114   0.100      0.096   0.104   0.122
-
-  and at 64 spp, from the third or the fourth hit, 0.082 and 0.083: the third is as
-  good and cheaper. A path ends when it is absorbed or leaves the scene; a depth cap
+  indirect light with probability 1 - P: 0.43 on the red wall). Where roulette starts
+  trades rays per path against noise; ``docs/performance.md`` gives the measurement
+  behind the third hit. A path ends when it is absorbed or leaves the scene; a depth cap
   (:data:`MAX_DEPTH`) is only a safety net, and the paths it cuts are counted.
 - **Samples**: the pixel jitter and the first two diffuse bounces of every path are
   randomised quasi-Monte Carlo (:mod:`photonmap.measure.pixel_samples`: Sobol points,
   shifted at random per pixel): each path is still an unbiased sample, but a pixel's
-  samples spread evenly instead of clumping (relative MSE times spp on cornell: 0.355 ->
-  0.18 at 256 spp). Each pixel's standard error comes from 4 independent replicates.
+  samples spread evenly instead of clumping (``docs/validation.md`` gives what it
+  gains). Each pixel's standard error comes from 4 independent replicates.
 
 Where this departs from a textbook path tracer: diffuse surfaces are two-sided (as in
 the photon mapper), and there is no multiple importance sampling: emitters are found by
@@ -170,8 +163,10 @@ def trace_paths(scene, tracer, camera, pixel, materials, samples, *, rng,
         if not np.all(hits.hit):
             keep = np.flatnonzero(hits.hit)
             hits = hits.select(keep)
-            direction, path = take(direction, keep), np.take(path, keep)
-            throughput, after_specular = take(throughput, keep), np.take(after_specular, keep)
+            direction = take(direction, keep)
+            path = np.take(path, keep)
+            throughput = take(throughput, keep)
+            after_specular = np.take(after_specular, keep)
         material = hits.material
 
         # Emitted light: seen by the camera, or through mirrors and glass
@@ -272,7 +267,8 @@ def path_trace(scene, spp, *, seed=1, width=None, height=None, workers=2, progre
     """
     if spp < 1:
         raise ValueError("spp must be at least 1")
-    width, height = width or scene.camera.width, height or scene.camera.height
+    width = width or scene.camera.width
+    height = height or scene.camera.height
     start = time.perf_counter()
     sums = ReplicateSums(width * height)
     cut = 0
@@ -282,7 +278,8 @@ def path_trace(scene, spp, *, seed=1, width=None, height=None, workers=2, progre
         cut += sample.cut
         if progress is not None:
             progress(1)
-    mean, variance = sums.mean(), sums.variance()
+    mean = sums.mean()
+    variance = sums.variance()
     image = check_finite(mean.reshape(height, width, 3), f"path trace of {scene.name}")
     return ReferenceResult(image.astype(np.float32), variance.reshape(height, width, 3),
                            spp, seed, time.perf_counter() - start, cut)

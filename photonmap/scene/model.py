@@ -1,6 +1,7 @@
 """The scene as data: materials, lights, shapes and the arrays both passes read."""
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -12,7 +13,9 @@ class SceneError(ValueError):
     """A scene that cannot be loaded; the message is ``file: entry: reason``."""
 
     def __init__(self, file, entry, reason):
-        self.file, self.entry, self.reason = str(file), entry, reason
+        self.file = str(file)
+        self.entry = entry
+        self.reason = reason
         super().__init__(f"{file}: {entry}: {reason}")
 
 
@@ -126,30 +129,38 @@ class Scene:
     render: dict = field(default_factory=dict)
     notes: tuple = ()
 
-    @property
+    # The materials as tables, one row per material, made once
+
+    @cached_property
     def diffuse(self):
-        return np.array([m.diffuse for m in self.materials]).reshape(-1, 3)
+        return read_only(np.array([m.diffuse for m in self.materials]).reshape(-1, 3))
 
-    @property
+    @cached_property
     def specular(self):
-        return np.array([m.specular for m in self.materials]).reshape(-1, 3)
+        return read_only(np.array([m.specular for m in self.materials]).reshape(-1, 3))
 
-    @property
+    @cached_property
     def transmission(self):
-        return np.array([m.transmission for m in self.materials]).reshape(-1, 3)
+        return read_only(np.array([m.transmission for m in self.materials]).reshape(-1, 3))
 
-    @property
+    @cached_property
     def emission(self):
-        return np.array([m.emission for m in self.materials]).reshape(-1, 3)
+        return read_only(np.array([m.emission for m in self.materials]).reshape(-1, 3))
 
-    @property
+    @cached_property
     def ior(self):
-        return np.array([m.ior for m in self.materials], dtype=np.float64)
+        return read_only(np.array([m.ior for m in self.materials], dtype=np.float64))
 
-    @property
-    def specular_material(self):
+    @cached_property
+    def is_diffuse(self):
+        """(M,) bool: the material has a diffuse part (rho_d > 0): photons are stored on
+        it and eye rays shade it."""
+        return read_only(self.diffuse.max(axis=1) > 0)
+
+    @cached_property
+    def is_specular(self):
         """(M,) bool: the material reflects or refracts specularly (rho_s or rho_t > 0)."""
-        return (self.specular.max(axis=1) > 0) | (self.transmission.max(axis=1) > 0)
+        return read_only((self.specular.max(axis=1) > 0) | (self.transmission.max(axis=1) > 0))
 
     @property
     def lights(self):
@@ -157,7 +168,7 @@ class Scene:
 
     @property
     def bounds(self):
-        """(2, 3): the lowest and highest corner of the geometry, lights and camera."""
+        """(2, 3): the lowest and highest corner of the triangles and point lights."""
         points = [self.triangles.reshape(-1, 3)]
         points += [light.position[None, :] for light in self.point_lights]
         points = np.concatenate(points)
@@ -176,12 +187,13 @@ class Scene:
 
     @property
     def has_diffuse(self):
-        return bool(np.any(self.diffuse[np.unique(self.triangle_material)] > 0))
+        """Some triangle of the scene has a diffuse part."""
+        return bool(np.any(self.is_diffuse[np.unique(self.triangle_material)]))
 
     @property
     def has_specular(self):
-        used = np.unique(self.triangle_material)
-        return bool(np.any(self.specular[used] > 0) or np.any(self.transmission[used] > 0))
+        """Some triangle of the scene reflects or refracts specularly."""
+        return bool(np.any(self.is_specular[np.unique(self.triangle_material)]))
 
     def scaled(self, factor):
         """The same scene with every length multiplied by ``factor``.
@@ -206,3 +218,9 @@ class Scene:
         return Scene(self.name, self.path, camera, self.materials, self.shapes,
                      self.triangles * factor, self.vertex_normals, self.triangle_material,
                      area_lights, point_lights, render, self.notes)
+
+
+def read_only(array):
+    """``array``, made read-only: a table the scene makes once and every pass shares."""
+    array.flags.writeable = False
+    return array

@@ -79,7 +79,7 @@ class TexelGrid:
     def for_photons(scene, photons_on_triangle, k):
         """s so that a texel holds about ``k`` photons: ``max(1, round(sqrt(n_t / k)))``
         on each diffuse triangle, from the photons n_t (m,) that landed on it."""
-        diffuse = scene.diffuse[scene.triangle_material].max(axis=1) > 0      # (m,)
+        diffuse = scene.is_diffuse[scene.triangle_material]                   # (m,)
         cuts = np.maximum(1, np.round(np.sqrt(photons_on_triangle / max(k, 1))))
         cuts = np.where(diffuse, cuts, 1).astype(np.int64)
         count = np.where(diffuse, cuts**2, 0)                                 # texels
