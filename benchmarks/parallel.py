@@ -126,9 +126,9 @@ def first_chunk_seconds(open_workers, scene):
 
 def start_up(scene):
     print(f"\n1. start-up, 2 workers ({load()})")
-    method = start_method()
-    seconds = first_chunk_seconds(lambda: LocalProcesses(2), scene)
-    print(f"  local processes, {method} (no ray tracer built here yet): {seconds:6.2f} s")
+    seconds = first_chunk_seconds(lambda: LocalProcesses(2, fork=True), scene)
+    print(f"  local processes, {start_method(fork=True)} (as the program starts them): "
+          f"{seconds:6.2f} s")
     RayTracer(scene)             # from now on this process has run Embree: no more fork
     seconds = first_chunk_seconds(lambda: LocalProcesses(2), scene)
     print(f"  local processes, first {start_method()} (it starts):  {seconds:6.2f} s")

@@ -49,7 +49,9 @@ def image_size(text):
     return width, height
 
 
-def positive_int(text):
+def whole_number(text):
+    """A whole number of at least 0 (``200_000`` reads too), for counts where 0 means
+    none: --photons, --caustic-photons, --gather-rays, --seed."""
     try:
         value = int(text.replace("_", ""))
     except ValueError:
@@ -59,11 +61,19 @@ def positive_int(text):
     return value
 
 
+def positive_int(text):
+    """A whole number of at least 1, for what cannot be none: --spp, --k, --workers, ..."""
+    value = whole_number(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} must be at least 1")
+    return value
+
+
 def add_render_options(parser):
     """The options every command that renders shares."""
     parser.add_argument("scene", help="a scene name (see `python -m photonmap scenes`) or "
                                       "the path of a .toml scene file")
-    parser.add_argument("--photons", type=positive_int, metavar="N",
+    parser.add_argument("--photons", type=whole_number, metavar="N",
                         help="photons emitted for the global photon map "
                              "(default: the scene's [render] table, else 200000)")
     parser.add_argument("--k", type=positive_int, metavar="K",
@@ -78,17 +88,17 @@ def add_render_options(parser):
     parser.add_argument("--max-radius", type=float, metavar="R",
                         help="the largest gather radius in scene units "
                              "(default: 0.1 x the scene's size)")
-    parser.add_argument("--caustic-photons", type=positive_int, metavar="N",
+    parser.add_argument("--caustic-photons", type=whole_number, metavar="N",
                         help="photons aimed at mirrors and glass for the caustic map "
                              "(default: the scene's, else 200000; 0: no caustic map)")
-    parser.add_argument("--gather-rays", type=positive_int, metavar="N",
+    parser.add_argument("--gather-rays", type=whole_number, metavar="N",
                         help="final-gathering rays per gather point (default: the "
                              "scene's, else 0: the global map is looked up directly)")
     parser.add_argument("--filter", choices=FILTERS, help="the gather filter "
                                                           "(default: box)")
     parser.add_argument("--size", type=image_size, metavar="WxH",
                         help="image size in pixels (default: the scene camera's)")
-    parser.add_argument("--seed", type=positive_int, metavar="S",
+    parser.add_argument("--seed", type=whole_number, metavar="S",
                         help="the seed every random number comes from (default: 1); the "
                              "same seed gives the same image")
     add_worker_options(parser)
@@ -127,11 +137,12 @@ def build_parser():
                     "and the seconds each pass took.")
     add_render_options(render_parser)
     render_parser.add_argument("--mode", choices=MODES,
-                               help="full: Jensen's render; photons: the global photon map "
-                                    "alone, direct photons included; components: the full "
-                                    "render and each of its terms as its own image, "
-                                    "OUT-emitted, -direct, -specular, -caustics, -indirect "
+                               help="what is computed: full, Jensen's render; photons, the "
+                                    "global photon map alone, direct photons included "
                                     "(default: full)")
+    render_parser.add_argument("--components", action="store_true",
+                               help="also write each term of the image as its own image: "
+                                    "OUT-emitted, -direct, -specular, -caustics, -indirect")
     render_parser.add_argument("--out", metavar="PATH",
                                help="the PNG to write (default: SCENE.png here)")
     render_parser.add_argument("--seconds", type=float, metavar="S",
@@ -171,7 +182,7 @@ def build_parser():
                                   help="the PNG to write (default: SCENE-reference.png)")
     reference_parser.add_argument("--size", type=image_size, metavar="WxH",
                                   help="image size (default: the scene camera's)")
-    reference_parser.add_argument("--seed", type=positive_int, metavar="S",
+    reference_parser.add_argument("--seed", type=whole_number, metavar="S",
                                   help="the seed (default: 1)")
     add_worker_options(reference_parser)
     reference_parser.add_argument("--no-progress", action="store_true",
@@ -235,12 +246,21 @@ def build_parser():
     return parser
 
 
-def main(argv=None):
+def main(argv=None, *, fork_workers=False):
+    """Run the command ``argv`` (default: the program's arguments); returns its exit status.
+
+    ``fork_workers``: local worker processes are forked from this process, which the
+    program itself (:func:`run`) asks for before it has run any Embree scene; a caller
+    from Python, whose process may have, gets them from a forkserver
+    (support/processes.py)."""
     parser = build_parser()
     arguments = parser.parse_args(argv)
+    arguments.fork_workers = fork_workers
     keep_freed_memory()               # NumPy's temporaries reuse memory (support/memory.py)
     try:
-        return arguments.run(arguments)
+        status = arguments.run(arguments)
+        sys.stdout.flush()            # a reader that stopped (| head) is found here
+        return status
     except (SceneError, WorkersError) as error:
         print(f"photonmap: error: {error}", file=sys.stderr)
         return 2
@@ -251,19 +271,10 @@ def main(argv=None):
         return 1
 
 
-def exit_at_once(status):
-    """Leave with ``status`` once what was printed is out, skipping the interpreter's
-    teardown, which frees every module and object one by one: 50-130 ms after a render
-    (``render cornell --workers 2`` took 3.8-4.2 s in all). By then nothing is left open:
-    the workers, the files and the images were closed as their ``with`` blocks ended.
-    ``python -m photonmap`` leaves this way; ``main()`` itself returns as usual."""
-    try:
-        sys.stdout.flush()
-    except BrokenPipeError:             # the reader stopped while the last lines waited
-        status = 1
-    sys.stderr.flush()
-    os._exit(0 if status is None else int(status))
+def run():
+    """The program: ``python -m photonmap`` and the ``photonmap`` command."""
+    sys.exit(main(fork_workers=True))
 
 
 if __name__ == "__main__":
-    exit_at_once(main())
+    run()

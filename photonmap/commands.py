@@ -20,16 +20,16 @@ from .scene import SCENE_DIR, SceneError, list_scenes, load_scene
 
 
 def workers_from(arguments):
-    """The workers --workers and --cluster ask for, open while the command uses them."""
-    return open_workers(arguments.workers or os.cpu_count() or 1, cluster=arguments.cluster)
+    """The workers --workers and --cluster ask for, open while the command uses them.
+
+    The program forks its local processes (``arguments.fork_workers``): it opens them
+    before anything here runs Embree (support/processes.py)."""
+    return open_workers(arguments.workers or os.cpu_count() or 1, cluster=arguments.cluster,
+                        fork=arguments.fork_workers)
 
 
 def settings_from(arguments, scene):
     width, height = arguments.size or (None, None)
-    if arguments.spp == 0:
-        raise SceneError("--spp", "spp", "must be at least 1 sample per pixel")
-    if arguments.k == 0:
-        raise SceneError("--k", "k", "must be at least 1 photon per estimate")
     if arguments.max_radius is not None and not 0.0 < arguments.max_radius < float("inf"):
         raise SceneError("--max-radius", "max_radius",
                          f"must be a positive length, not {arguments.max_radius}")
@@ -75,7 +75,7 @@ def command_render(arguments):
                                        progress=not arguments.no_progress)
         out = Path(arguments.out) if arguments.out else Path(f"{scene.name}.png")
         written = save_image(out, result.image)
-        if result.settings.mode == "components":
+        if arguments.components:
             # Each of Jensen's terms as its own image: OUT-direct.png, OUT-caustics.png, ...
             for name, image in result.components.items():
                 written += save_image(out.with_name(f"{out.stem}-{name}.png"), image)
@@ -113,10 +113,6 @@ def command_progressive(arguments):
 
     scene = load_scene(arguments.scene)
     width, height = arguments.size or (None, None)
-    if arguments.passes == 0:
-        raise SceneError("--passes", "passes", "must be at least 1")
-    if arguments.pass_photons == 0:
-        raise SceneError("--pass-photons", "pass_photons", "must be at least 1 photon")
     alpha = DEFAULT_ALPHA if arguments.alpha is None else arguments.alpha
     if not 0.0 < alpha <= 1.0:
         raise SceneError("--alpha", "alpha", f"must lie in (0, 1], not {alpha}")
@@ -146,8 +142,6 @@ def command_reference(arguments):
     from .support.progress import progress_bar
 
     scene = load_scene(arguments.scene)
-    if arguments.spp < 1:
-        raise SceneError("--spp", "spp", "must be at least 1 sample per pixel")
     width, height = arguments.size or (scene.camera.width, scene.camera.height)
     seed = 1 if arguments.seed is None else arguments.seed
     with workers_from(arguments) as workers, progress_bar(

@@ -41,13 +41,39 @@ def test_scenes_lists_each_scene_on_a_line(capsys):
 
 @pytest.mark.parametrize("arguments, message", [
     (["render", "no-such-scene"], "no such scene"),
-    (["render", "cornell", "--spp", "0"], "spp"),
     (["render", "cornell", "--cluster", "no-port"], "--cluster no-port: not a scheduler"),
 ])
 def test_bad_input_is_one_line_and_exit_status_2(arguments, message, capsys):
     assert main(arguments + ["--no-progress"]) == 2
     error = capsys.readouterr().err.strip()
     assert message in error and len(error.splitlines()) == 1
+
+
+@pytest.mark.parametrize("arguments", [
+    ["render", "cornell", "--spp", "0"], ["render", "cornell", "--k", "0"],
+    ["render", "cornell", "--gather-spp", "0"], ["render", "cornell", "--workers", "0"],
+    ["render", "cornell", "--progressive", "--passes", "0"],
+    ["render", "cornell", "--progressive", "--pass-photons", "0"],
+    ["reference", "cornell", "--spp", "0"], ["converge", "cornell", "--seeds", "0"],
+    ["render", "cornell", "--photons", "-1"]])
+def test_counts_that_cannot_be_zero_are_refused_by_the_parser(arguments, capsys):
+    # One line from the option table, exit status 2, before any scene is read
+    with pytest.raises(SystemExit) as exit_:
+        main(arguments)
+    assert exit_.value.code == 2
+    error = capsys.readouterr().err.strip()
+    assert len(error.splitlines()) == 1
+    assert f"argument {arguments[-2]}" in error
+
+
+def test_zero_is_a_count_where_it_means_none():
+    from photonmap.__main__ import build_parser
+
+    parsed = build_parser().parse_args(["render", "cornell", "--photons", "0",
+                                        "--caustic-photons", "0", "--gather-rays", "0",
+                                        "--seed", "0"])
+    assert (parsed.photons, parsed.caustic_photons, parsed.gather_rays, parsed.seed) == (
+        0, 0, 0, 0)
 
 
 def test_a_bad_size_is_refused_by_the_parser(capsys):

@@ -138,4 +138,3 @@ def test_a_reference_of_the_wrong_shape_is_refused(tmp_path, capsys):
     assert main(["converge", "plane-point", "--reference", str(tmp_path / "flat.npy"),
                  "--out", str(tmp_path)]) == 2
     assert "is not (height, width, 3)" in capsys.readouterr().err
-    assert main(["reference", "plane-point", "--spp", "0"]) == 2

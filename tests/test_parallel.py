@@ -31,12 +31,12 @@ from photonmap import RenderSettings, finalgather, passes, render
 from photonmap.__main__ import main
 from photonmap.measure.progressive import ProgressiveSettings, render_progressive
 from photonmap.scene import SceneError, load_scene
-from photonmap.store import SAVED, PhotonMap
+from photonmap.store import SAVED
 from photonmap.support import parallel
 from photonmap.support.cluster import DaskWorkers
 from photonmap.support.parallel import (InThisProcess, PassContext, open_workers,
                                         worker_count)
-from photonmap.support.processes import PIPE_BYTES, PRELOAD, LocalProcesses
+from photonmap.support.processes import PRELOAD, LocalProcesses, start_method
 from photonmap.support.trace import RayTracer
 
 distributed = pytest.importorskip("distributed")     # the [cluster] extra (in [test])
@@ -167,26 +167,6 @@ def test_the_forkserver_preloads_modules_that_exist():
         importlib.import_module(name)
 
 
-def pipe_max_size():
-    try:
-        with open("/proc/sys/fs/pipe-max-size") as file:
-            return int(file.read())
-    except OSError:
-        return 0
-
-
-@pytest.mark.skipif(not sys.platform.startswith("linux") or (
-    pipe_max_size() < PIPE_BYTES and os.geteuid() != 0),
-    reason="pipes are widened on Linux, up to /proc/sys/fs/pipe-max-size")
-def test_the_pipes_to_the_workers_hold_a_megabyte(processes):
-    """A photon chunk's 5.8 MB result crosses in 6 fills, not 90 (support/processes.py);
-    this fails if Python's pool no longer has the pipes where widen_pipes looks."""
-    import fcntl
-
-    for queue in (processes.executor._call_queue, processes.executor._result_queue):
-        assert fcntl.fcntl(queue._reader.fileno(), fcntl.F_GETPIPE_SZ) == PIPE_BYTES
-
-
 # A real pass: the photon pass (photonmap/passes.py), a chunk of photons a task
 
 COUNT = passes.PHOTON_CHUNK + 4000          # two chunks, the second one short
@@ -220,8 +200,8 @@ def test_irradiance_precompute_bit_for_bit_on_every_kind_of_workers(cornell, pro
                                                                      dask_threads,
                                                                      monkeypatch):
     # Final gathering's texels: the photons dropped onto their triangles chunk by chunk
-    monkeypatch.setattr(finalgather, "PHOTON_CHUNK", 4096)          # several chunks
-    photon_map = PhotonMap.from_packed(photon_pass(cornell, 10_000, 7, 1))
+    monkeypatch.setattr(finalgather, "DROP_CHUNK", 4096)          # several chunks
+    photon_map = photon_pass(cornell, 10_000, 7, 1)
     tracer = RayTracer(cornell, workers=1)
     here = finalgather.precompute_irradiance(cornell, tracer, photon_map, k=50, workers=1)
     assert len(photon_map) > 3 * 4096 and here.photons.sum() > 0
@@ -249,22 +229,18 @@ def test_render_bit_for_bit_on_processes_and_dask(cornell, processes, dask_threa
     assert here.mean() > 0
 
 
-def test_pass_one_here_while_the_workers_start_or_on_them_gives_the_same_image(
-        cornell, monkeypatch):
-    # A small pass 1 runs in this process while new local processes start; past
-    # PHOTONS_WHILE_STARTING it runs on them. Its chunks are the same either way.
+def test_a_render_on_workers_opened_once_gives_the_same_image(cornell):
+    # Workers opened once (as a script that renders several times opens them) serve
+    # several renders; each render is the image one worker gives, bit for bit.
     settings = RenderSettings.for_scene(cornell, photons=20_000, spp=4, gather_rays=8,
                                         width=48, height=40, seed=4)
     one = render(cornell, settings, workers=1)
     with LocalProcesses(2) as workers:
-        here = render(cornell, settings, workers=workers)
-    assert "pass 1: in this process while the 2 local processes start" in here.plan
-    monkeypatch.setattr(passes, "PHOTONS_WHILE_STARTING", 0)
-    with LocalProcesses(2) as workers:
-        there = render(cornell, settings, workers=workers)
-    assert not any(line.startswith("pass 1:") for line in there.plan)
-    assert "starting the workers" in there.timings
-    assert np.array_equal(here.image, one.image) and np.array_equal(there.image, one.image)
+        first = render(cornell, settings, workers=workers)
+        second = render(cornell, settings, workers=workers)
+    assert "starting the workers" in first.timings
+    assert np.array_equal(first.image, one.image)
+    assert np.array_equal(second.image, one.image)
 
 
 def test_progressive_passes_bit_for_bit_on_processes_and_dask(cornell, processes,
@@ -296,28 +272,24 @@ def test_render_command_same_npy_on_1_and_2_workers(tmp_path, capsys):
     assert np.array_equal(one, two) and one.mean() > 0
 
 
+def test_the_start_method_follows_its_one_rule():
+    # fork only when asked for, and only on Linux; else a forkserver where there is one
+    assert start_method(fork=True) == ("fork" if sys.platform.startswith("linux") else
+                                       start_method(fork=False))
+    assert start_method(fork=False) in ("forkserver", "spawn")
+    assert start_method() == start_method(fork=False)
+
+
+def test_main_called_from_python_starts_its_workers_from_a_forkserver(tmp_path, capsys):
+    # This process has run Embree: main() called from Python must not fork it
+    render_command(tmp_path, "--workers", "2")
+    assert f"2 local processes ({start_method(fork=False)})" in capsys.readouterr().out
+
+
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="fork is used on Linux only")
-def test_a_fresh_process_forks_its_workers_until_embree_or_a_thread_runs(tmp_path, capsys):
+def test_the_program_forks_its_workers_and_they_render_what_one_worker_does(tmp_path):
     # What python -m photonmap does: its workers are forked at once, before any ray
-    # tracer is built; a process that has built one, or runs another thread, starts them
-    # from the forkserver (a child would lose Embree's threads, or find a lock held)
-    check = subprocess.run([sys.executable, "-c", (
-        "import threading\n"
-        "from photonmap import load_scene\n"
-        "from photonmap.support import processes\n"
-        "from photonmap.support.trace import RayTracer\n"
-        "fresh = processes.start_method()\n"
-        "waiting = threading.Event()\n"
-        "thread = threading.Thread(target=waiting.wait)\n"
-        "thread.start()\n"
-        "threaded = processes.start_method()\n"
-        "waiting.set()\n"
-        "thread.join()\n"
-        "RayTracer(load_scene('cornell'))\n"
-        "print(fresh, threaded, processes.start_method())\n")],
-        capture_output=True, text=True, timeout=120)
-    assert check.stdout.split() == ["fork", "forkserver", "forkserver"], check.stderr
-    # and forked workers render what one worker does, bit for bit
+    # tracer is built, and render what one worker does, bit for bit
     out = tmp_path / "forked.png"
     command = subprocess.run([sys.executable, "-m", "photonmap", "render", "cornell",
                               "--photons", "20000", "--spp", "2", "--size", "80x64",
@@ -325,7 +297,7 @@ def test_a_fresh_process_forks_its_workers_until_embree_or_a_thread_runs(tmp_pat
                               "--workers", "2"],
                              capture_output=True, text=True, timeout=300)
     assert command.returncode == 0, command.stderr
-    assert "2 local processes" in command.stdout
+    assert "2 local processes (fork)" in command.stdout
     assert np.array_equal(np.load(out.with_suffix(".npy")),
                           render_command(tmp_path, "--workers", "1"))
 

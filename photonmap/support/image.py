@@ -34,14 +34,12 @@ def to_png_bytes(linear, exposure=1.0):
 
 
 def write_png(path, linear, exposure=1.0):
-    """Write a linear image as an sRGB PNG (through Pillow, which matplotlib writes its
-    PNGs with: importing matplotlib.image for it took 0.6 s of every render). zlib's
-    fastest level: at 256x256 it wrote 90 KB in 6 ms, where Pillow's default level
-    wrote 82 KB in 29 ms."""
+    """Write a linear image as an sRGB PNG, through Pillow (which matplotlib writes its
+    PNGs with; a render need not import matplotlib)."""
     from PIL import Image
 
-    Image.fromarray(to_png_bytes(check_finite(linear, str(path)), exposure)).save(
-        Path(path), compress_level=1)
+    pixels = to_png_bytes(check_finite(linear, str(path)), exposure)
+    Image.fromarray(pixels).save(Path(path))
 
 
 def write_hdr(path, linear):
@@ -65,7 +63,8 @@ def read_hdr(path):
     header_end = data.index(b"\n\n") + 2
     size_end = data.index(b"\n", header_end)
     _, height, _, width = data[header_end:size_end].split()
-    height, width = int(height), int(width)
+    height = int(height)
+    width = int(width)
     rgbe = np.frombuffer(data[size_end + 1:], dtype=np.uint8).reshape(height, width, 4)
     exponent = rgbe[..., 3].astype(np.int32)
     scale = np.where(exponent > 0, np.ldexp(1.0, exponent - 136), 0.0)

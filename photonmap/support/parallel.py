@@ -20,7 +20,7 @@ open (one set of workers serves every pass of a render):
 
 - ``1``, :class:`InThisProcess`: one chunk after another, in this process;
 - ``N``, :class:`processes.LocalProcesses`: N processes of this machine
-  (``concurrent.futures.ProcessPoolExecutor``), forked from this process before it runs
+  (``concurrent.futures.ProcessPoolExecutor``), forked by the program before it runs
   Embree, or started from a forkserver that has imported photonmap
   (``support/processes.py``);
 - :class:`cluster.DaskWorkers`: the workers of a ``dask.distributed`` cluster
@@ -211,7 +211,7 @@ class InThisProcess(Workers):
 
 
 @contextmanager
-def open_workers(workers=1, *, cluster=None):
+def open_workers(workers=1, *, cluster=None, fork=False):
     """Workers to run passes on, closed on leaving; workers already open pass through.
 
     Parameters
@@ -220,6 +220,8 @@ def open_workers(workers=1, *, cluster=None):
         as they are, and left open)
     cluster : str or None, a Dask scheduler's address, or ``"local"`` for a LocalCluster
         of ``workers`` processes; None: this machine (1: this process, N: N processes)
+    fork : bool, local processes are forked from this one (see support/processes.py: the
+        program's choice, made before anything runs Embree)
 
     Yields
     ------
@@ -237,7 +239,7 @@ def open_workers(workers=1, *, cluster=None):
     else:
         from .processes import LocalProcesses
 
-        opened = LocalProcesses(workers)
+        opened = LocalProcesses(workers, fork=fork)
     with opened:
         yield opened
 

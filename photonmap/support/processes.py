@@ -1,17 +1,21 @@
 """Local processes: the chunks of a pass on N processes of this machine.
 
 The workers that ``--workers N`` opens (:func:`parallel.open_workers`), through the
-standard library's ``concurrent.futures.ProcessPoolExecutor``. Where this process has
-one thread and has not run Embree yet (the command line opens its workers first thing)
-and the platform allows it (Linux), they are *forked* from it, all at once as they are
-opened: they have photonmap imported already and are ready in a twentieth of a second.
-Otherwise they start from a *forkserver* that has imported photonmap and never run
-Embree (forking a process whose Embree threads are running is unsafe), which takes a
-second or two, or are spawned where there is no forkserver. The scene and a pass's
-shared data go to them by file, in a temporary folder: each worker reads the scene once
-(and builds its Embree scene from it on first use) and the shared data once per pass; a
-chunk goes out and its result comes back per task, through the pool's pipes (widened to
-hold 1 MB where Linux allows: :func:`widen_pipes`).
+standard library's ``concurrent.futures.ProcessPoolExecutor``.
+
+How they start, in one rule: the program (``python -m photonmap``) forks its workers
+(on Linux) first thing, before anything runs Embree; every other caller's workers start
+from a forkserver (spawn where there is none). Forked workers have photonmap imported
+already and are ready at once; forking a process whose Embree threads run is unsafe,
+which is why only the program, which knows it has run none, asks for it. A forkserver imports photonmap
+once (``PRELOAD``) and starts each worker from there, which takes a second or so; a
+script or notebook that renders several times can open its workers once
+(:func:`parallel.open_workers`) and pass them to every render.
+
+The scene and a pass's shared data go to the workers by file, in a temporary folder:
+each worker reads the scene once (and builds its Embree scene from it on first use) and
+the shared data once per pass; a chunk goes out and its result comes back per task,
+through the pool's pipes.
 """
 
 import functools
@@ -29,15 +33,10 @@ from concurrent.futures.process import BrokenProcessPool
 
 from .memory import keep_freed_memory
 from .parallel import WorkerScene, Workers, WorkersError, in_chunk_order, run_chunk
-from .trace import RayTracer
 
 # What the forkserver imports once, so that a new worker process starts in milliseconds
 PRELOAD = ("photonmap.render", "photonmap.measure.reference",
            "photonmap.measure.progressive")
-
-# What each pipe between this process and the workers holds (Linux's default is 64 KB;
-# a user may set up to /proc/sys/fs/pipe-max-size, 1 MB by default)
-PIPE_BYTES = 1 << 20
 
 
 def run_chunk_from_files(task, scene_file, shared_file, chunk):
@@ -80,15 +79,14 @@ def read_shared_file(path):
         return pickle.load(file)
 
 
-def start_method():
-    """fork on Linux while this process has one thread and has built no ray tracer (no
-    Embree or other threads for a child to lose, or locks they hold); else forkserver
-    where the platform has it (Linux, macOS), else spawn (Windows)."""
-    if (sys.platform.startswith("linux") and RayTracer.built == 0
-            and threading.active_count() == 1):
+def start_method(fork=False):
+    """The rule of the module docstring: "fork" if asked for and on Linux; else
+    "forkserver" where the platform has it (Linux, macOS); else "spawn" (Windows)."""
+    if fork and sys.platform.startswith("linux"):
         return "fork"
-    return "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() \
-        else "spawn"
+    if "forkserver" in multiprocessing.get_all_start_methods():
+        return "forkserver"
+    return "spawn"
 
 
 class LocalProcesses(Workers):
@@ -97,26 +95,30 @@ class LocalProcesses(Workers):
     Parameters
     ----------
     workers : int, processes (each runs one chunk at a time)
+    fork : bool, fork them from this process now (on Linux): only for a process that has
+        run no Embree scene and started no thread, as the program has not when it opens
+        its workers
     """
 
-    def __init__(self, workers):
-        if getattr(multiprocessing.current_process(), "_inheriting", False):
-            # This is a worker importing an unguarded main script that renders at its top
-            # level: stop here, before any process or semaphore exists (multiprocessing
-            # would stop it a step later, leaving semaphores behind)
+    def __init__(self, workers, *, fork=False):
+        if multiprocessing.current_process().name != "MainProcess":
+            # A worker opens no workers of its own. This one is most likely importing an
+            # unguarded main script that renders at its top level: stop here, before any
+            # process or semaphore exists, with the one line that says what to do
             raise stopped_worker()
         self.workers = int(workers)
         self.scenes = {}                  # id(scene) -> (scene, SceneFile)
-        method = multiprocessing.get_context(start_method())
+        self.method = start_method(fork)
+        method = multiprocessing.get_context(self.method)
         if method.get_start_method() == "forkserver":
             method.set_forkserver_preload(list(PRELOAD))
         self.executor = ProcessPoolExecutor(self.workers, mp_context=method,
                                             initializer=keep_freed_memory)
-        widen_pipes(self.executor)
         self.folder = tempfile.mkdtemp(prefix="photonmap-workers-")
-        self._remove_folder = weakref.finalize(self, shutil.rmtree, self.folder, True)
+        self.remove_folder = weakref.finalize(self, shutil.rmtree, self.folder, True)
         self.numbers = itertools.count()
-        self.started, self.warm_up = False, None
+        self.started = False
+        self.warm_up = None
         if method.get_start_method() == "fork":
             # Forked now, from this thread, before anything here runs Embree
             self.warm_up = Future()
@@ -172,32 +174,14 @@ class LocalProcesses(Workers):
 
     def close(self):
         self.executor.shutdown(wait=True, cancel_futures=True)
-        self._remove_folder()
+        self.remove_folder()
         self.scenes.clear()
 
     def __repr__(self):
         return f"LocalProcesses({self.workers})"
 
     def __str__(self):
-        return f"{self.workers} local processes"
-
-
-def widen_pipes(executor):
-    """Let the pool's pipes (chunks out, results back) hold PIPE_BYTES, where the platform
-    allows it (Linux); the pool works the same without.
-
-    A photon chunk's result, 5.8 MB, then crosses in 6 fills of the pipe instead of 90,
-    each a wait of the worker for this process to read. On the 2-core VM the photon pass
-    of 1M photons on 2 processes took 0.86-0.95 s against 0.97-1.09 s (medians of 6, two
-    runs). The pipes are those of CPython's ProcessPoolExecutor, read from its attributes.
-    """
-    try:
-        import fcntl
-
-        for queue in (executor._call_queue, executor._result_queue):
-            fcntl.fcntl(queue._reader.fileno(), fcntl.F_SETPIPE_SZ, PIPE_BYTES)
-    except (ImportError, AttributeError, OSError):      # not Linux, or not permitted
-        pass
+        return f"{self.workers} local processes ({self.method})"
 
 
 def stopped_worker():

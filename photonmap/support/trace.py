@@ -108,10 +108,7 @@ class RayTracer:
         depend on it.
     """
 
-    built = 0     # ray tracers built in this process (support/processes.py forks before)
-
     def __init__(self, scene, workers=2):
-        RayTracer.built += 1
         self.scene = scene
         self.workers = max(1, int(workers))
         self.epsilon = ray_epsilon(scene)
@@ -232,7 +229,8 @@ class RayTracer:
             return geometric
         shading = geometric.copy()
         normals = take(self.vertex_normals, np.take(index, smooth))      # (s, 3, 3)
-        us, vs = np.take(u, smooth)[:, None], np.take(v, smooth)[:, None]
+        us = np.take(u, smooth)[:, None]
+        vs = np.take(v, smooth)[:, None]
         interpolated = normalize((1.0 - us - vs) * normals[:, 0] + us * normals[:, 1]
                                  + vs * normals[:, 2])
         keep = dot(interpolated, take(geometric, smooth)) > 0.0
