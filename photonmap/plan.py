@@ -5,15 +5,16 @@ render with both; a scene without mirrors or glass has no caustics to map, a sce
 without diffuse surfaces has nowhere to store photons, and a scene lit only by point
 lights has no area to sample. The plan reads what the scene holds and the settings ask
 for, decides once which maps and passes to build (every other module reads the
-:class:`Plan`, never the ``mode`` setting), and says it in lines a user reads.
+:class:`Plan`, never the ``mode`` setting), and says it in lines a user reads, each line
+said from what the plan decided.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from .caustics import specular_targets
 from .scatter import CAUSTIC, DIRECT, INDIRECT
 
-MODES = ("full", "photons", "components")
+MODES = ("full", "photons")
 ALL_PATHS = (DIRECT, CAUSTIC, INDIRECT)
 
 
@@ -65,70 +66,78 @@ def make_plan(scene, settings):
         raise ValueError(f"unknown mode {settings.mode!r}: choose one of {', '.join(MODES)}")
     photons_only = settings.mode == "photons"
     global_map = scene.has_diffuse and settings.photons > 0
-    final_gathering = settings.gather_rays > 0 and not photons_only and scene.has_diffuse
+    final_gathering = global_map and settings.gather_rays > 0 and not photons_only
     caustic_map = (scene.has_specular and scene.has_diffuse and settings.caustic_photons > 0
                    and not photons_only)
-    caustics_from_global_map = (scene.has_specular and global_map and final_gathering
-                                and not caustic_map)
+    caustics_from_global_map = scene.has_specular and final_gathering and not caustic_map
     if photons_only or final_gathering:
-        map_paths, min_bounces = ALL_PATHS, 0      # the whole map
+        map_paths = ALL_PATHS                  # the whole map
+        min_bounces = 0
     elif caustic_map:
-        map_paths, min_bounces = (INDIRECT,), 0    # the caustic map has the L S+ D photons
+        map_paths = (INDIRECT,)                # the caustic map has the L S+ D photons
+        min_bounces = 0
     else:
-        map_paths, min_bounces = ALL_PATHS, 1      # the shadow rays have the direct ones
+        map_paths = ALL_PATHS                  # the shadow rays have the direct ones
+        min_bounces = 1
+    plan = Plan(global_map, map_paths, min_bounces, final_gathering, caustic_map,
+                caustics_from_global_map, scene.has_specular, not photons_only, ())
     lines = ([f"read: {note}" for note in scene.notes]
-             + global_map_lines(scene, settings, final_gathering, caustic_map)
-             + specular_lines(scene, settings, caustic_map, final_gathering)
-             + direct_light_lines(scene, photons_only))
-    return Plan(global_map, map_paths, min_bounces, final_gathering, caustic_map,
-                caustics_from_global_map, scene.has_specular, not photons_only, tuple(lines))
+             + global_map_lines(scene, settings, plan)
+             + specular_lines(scene, settings, plan)
+             + direct_light_lines(scene, plan))
+    return replace(plan, lines=tuple(lines))
 
 
-def global_map_lines(scene, settings, final_gathering, caustic_map):
+# The plan's lines, each said from what the plan decided
+
+def global_map_lines(scene, settings, plan):
     if not scene.has_diffuse:
         return ["global photon map: left out (no diffuse surface to store photons on)"]
-    if settings.photons <= 0:
+    if not plan.global_map:
         return ["global photon map: left out (photons is 0)"]
     if settings.mode == "photons":
         return [f"global photon map: {settings.photons:,} photons emitted, all stored "
                 "photons shown (direct ones included)"]
-    if final_gathering:
+    if plan.final_gathering:
         return [f"global photon map: {settings.photons:,} photons emitted, all of them "
                 f"dropped onto texels of about {settings.k} photons for final gathering "
                 f"({settings.gather_rays} gather rays per point)"]
-    caustic = " and L S+ D" if caustic_map else ""
+    caustic = " and L S+ D" if plan.caustic_map else ""
     return [f"global photon map: {settings.photons:,} photons emitted; the indirect ones "
             f"(1+ bounces, without the direct{caustic} ones) give indirect light, looked "
             "up directly (no final gathering)"]
 
 
-def specular_lines(scene, settings, caustic_map, final_gathering):
+def specular_lines(scene, settings, plan):
     if not scene.has_specular:
         return ["caustic map: left out (no specular or refractive surface)",
                 "specular recursion: left out (no specular or refractive surface)"]
-    if settings.mode == "photons":
-        caustics = "caustic map: left out (mode photons shows the global map alone)"
-    elif not scene.has_diffuse:
-        caustics = "caustic map: left out (no diffuse surface to store photons on)"
-    elif settings.photons <= 0:
-        caustics = "caustic map: left out (caustic_photons is 0): no caustics (photons is 0)"
-    elif not caustic_map and final_gathering:
-        caustics = ("caustic map: left out (caustic_photons is 0); the caustics at the "
-                    "first diffuse point are the global map's L S+ D photons, looked up "
-                    f"there (k {settings.caustic_k}, cone filter)")
-    elif not caustic_map:
-        caustics = ("caustic map: left out (caustic_photons is 0); the global map, looked "
-                    "up directly, holds the L S+ D photons that show the caustics")
-    else:
+    recursion = (f"specular recursion: eye rays follow mirrors and glass up to "
+                 f"{settings.max_depth} bounces")
+    return [caustic_map_line(scene, settings, plan), recursion]
+
+
+def caustic_map_line(scene, settings, plan):
+    if plan.caustic_map:
         names = ", ".join(target.name for target in specular_targets(scene))
-        caustics = (f"caustic map: {settings.caustic_photons:,} photons aimed at the "
-                    f"bounding spheres of {names}; k {settings.caustic_k}, cone filter")
-    return [caustics, f"specular recursion: eye rays follow mirrors and glass up to "
-                      f"{settings.max_depth} bounces"]
+        return (f"caustic map: {settings.caustic_photons:,} photons aimed at the bounding "
+                f"spheres of {names}; k {settings.caustic_k}, cone filter")
+    if settings.mode == "photons":
+        return "caustic map: left out (mode photons shows the global map alone)"
+    if not scene.has_diffuse:
+        return "caustic map: left out (no diffuse surface to store photons on)"
+    if plan.caustics_from_global_map:
+        return ("caustic map: left out (caustic_photons is 0); the caustics at the first "
+                "diffuse point are the global map's L S+ D photons, looked up there "
+                f"(k {settings.caustic_k}, cone filter)")
+    if plan.global_map:
+        return ("caustic map: left out (caustic_photons is 0); the global map, looked up "
+                "directly, holds the L S+ D photons that show the caustics")
+    return "caustic map: left out (caustic_photons is 0, and photons too): no caustics"
 
 
-def direct_light_lines(scene, photons_only):
-    if photons_only:
+def direct_light_lines(scene, plan):
+    if not plan.direct_light:
         return ["direct light: left out (mode photons shows the map alone)"]
     kinds = []
     if scene.area_lights:

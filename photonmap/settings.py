@@ -32,7 +32,8 @@ class RenderSettings:
         looked up directly at the first diffuse point
     max_depth : int, mirror and glass bounces an eye ray (or a gather ray) follows
     seed : int, the one seed every random number comes from
-    mode : "full", "photons" or "components"
+    mode : "full" (Jensen's render) or "photons" (the global map alone, direct photons
+        included); every render keeps its terms in ``RenderResult.components``
     filter : "box", "cone" or "gaussian", the gather filter
     width, height : int or None, the image size; None: the scene camera's
     workers : int, local processes the passes run on (1: this process); the image does

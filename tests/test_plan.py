@@ -153,6 +153,20 @@ def test_a_light_facing_away_from_everything_is_said():
     assert not any(text.startswith("photons:") for text in lit.plan)
 
 
+def test_photons_0_leaves_the_global_map_out_and_the_caustic_map_in(spheres):
+    # The caustic map is its own pass: with no global photons it is still built, and the
+    # plan says so (and says what is left out)
+    result = render(spheres, RenderSettings(photons=0, caustic_photons=3000, **SMALL))
+    assert line(result, "global photon map:") == "global photon map: left out (photons is 0)"
+    assert line(result, "caustic map:").startswith("caustic map: 3,000 photons aimed at")
+    assert result.photon_map is None and len(result.caustic_map) > 0
+    assert result.components["caustics"].any() and not result.components["indirect"].any()
+    nothing = render(spheres, RenderSettings(photons=0, caustic_photons=0, **SMALL))
+    assert line(nothing, "caustic map:") == ("caustic map: left out (caustic_photons is 0, "
+                                             "and photons too): no caustics")
+    assert nothing.caustic_map is None and not nothing.components["caustics"].any()
+
+
 def test_no_diffuse_surface_means_no_global_map():
     scene = scene_from_dict({
         "camera": {"position": [0, 0, 0.5], "look_at": [0, 0, 0], "fov": 60,

@@ -193,7 +193,7 @@ plt.show()
 # a scatter of bright speckles, where the caustic map's is already smooth.
 
 # %%
-settings = RenderSettings.for_scene(scene, mode="components", photons=50_000,
+settings = RenderSettings.for_scene(scene, photons=50_000,
                                     caustic_photons=100_000, spp=4, gather_rays=0,
                                     width=128, height=128, workers=2,
                                     seed=int(rng.integers(1 << 16)))

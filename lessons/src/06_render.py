@@ -52,8 +52,7 @@ def settings_for(scene, **overrides):
 # %% [markdown]
 # ## 1. Each term on its own
 #
-# `render` with `mode="components"` keeps each term in its own image
-# (`result.components`): **emitted** where the camera sees the light, **direct** light by
+# `render` keeps each term in its own image (`result.components`): **emitted** where the camera sees the light, **direct** light by
 # shadow rays at the first diffuse point, **specular**: whatever is seen in the mirror and
 # through the glass (the eye ray is followed, and the same terms are added where it lands),
 # **caustics** from the caustic map, and **indirect** diffuse light from the global map.
@@ -61,7 +60,7 @@ def settings_for(scene, **overrides):
 
 # %%
 spheres = load_scene("cornell-spheres")
-result = render(spheres, settings_for(spheres, mode="components", photons=50_000,
+result = render(spheres, settings_for(spheres, photons=50_000,
                                       caustic_photons=100_000, spp=4, gather_rays=0))
 for line in result.plan:
     print(line)
@@ -139,8 +138,8 @@ mitsuba = np.load(Path("..") / "tests" / "data" / "cornell-256.npy").astype(np.f
 mitsuba = mitsuba.reshape(128, 2, 128, 2, 3).mean(axis=(1, 3))   # box filter to 128 x 128
 
 variants = [("the global map alone", dict(mode="photons", gather_rays=0)),
-            ("shadow rays + the global map", dict(mode="components", gather_rays=0)),
-            ("shadow rays + final gathering (16 rays)", dict(mode="components", gather_rays=16))]
+            ("shadow rays + the global map", dict(gather_rays=0)),
+            ("shadow rays + final gathering (16 rays)", dict(gather_rays=16))]
 renders = {}
 for title, options in variants:                           # a loop over three renders
     renders[title] = render(cornell, settings_for(cornell, photons=20_000, spp=8, **options))
