@@ -99,6 +99,7 @@ def plot(path, scene, measurements, reference, settings):
 
     figure, (error_axes, bias_axes) = plt.subplots(1, 2, figsize=(11.0, 4.4), dpi=90)
     colours = dict(zip(METHODS, plt.rcParams["axes.prop_cycle"].by_key()["color"]))
+    any_bias = False
     for method in METHODS:
         rows = [row for row in measurements if row.method == method]
         if not rows:
@@ -108,6 +109,11 @@ def plot(path, scene, measurements, reference, settings):
         biased = [r for r in rows if r.bias2 > 0]          # NaN (one seed) and 0 left out
         if biased:
             bias_axes.loglog([r.seconds for r in biased], [r.bias2 for r in biased], **style)
+            any_bias = True
+    if not any_bias:
+        # Nothing to draw there (one seed gives no bias): say so on a plain, empty panel
+        bias_axes.text(0.5, 0.5, "no bias to show: it needs 2 or more seeds", ha="center",
+                       va="center", transform=bias_axes.transAxes)
     path_rows = [row for row in measurements if row.method == "path"]
     if path_rows:
         first = path_rows[0]
@@ -115,7 +121,7 @@ def plot(path, scene, measurements, reference, settings):
         error_axes.loglog(t, first.relative_mse * first.seconds / t, "k:", linewidth=1,
                           label="1/t")
     for axes in (error_axes, bias_axes):
-        if reference.noise > 0:
+        if reference.noise > 0 and (axes is error_axes or any_bias):
             axes.axhline(reference.noise, color="grey", linewidth=0.8, linestyle="--",
                          label="the reference's own noise")
         axes.set_xlabel("seconds (wall, one run)")
