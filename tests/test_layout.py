@@ -5,10 +5,14 @@ render that runs a scene through the steps, then the lecture's steps, then readi
 scenes, then support. A module may import its own layer and the layers below it, never
 one above (the data flows one way: scene, emit, scatter, store, gather, caustics,
 render). A function holds at most 60 lines of code (the argument table excepted), a
-lecture step's module at most 300 lines and any other module at most 400.
+lecture step's module at most 200 lines of code and any module at most 400 lines in all:
+lines of code are counted without docstrings, comments and blank lines, so that prose
+costs nothing. One statement per line: no `a, b = x, y` packing and no semicolons.
 """
 
 import ast
+import io
+import tokenize
 from pathlib import Path
 
 import pytest
@@ -77,6 +81,32 @@ def imports(name, top_level_only=False):
         if isinstance(node, (ast.Import, ast.ImportFrom)):
             found.update(imported(name, node))
     return found
+
+
+def docstring_lines(tree):
+    """The line numbers of every docstring in a module's tree (module, classes, functions)."""
+    lines = set()
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)):
+            body = node.body
+            if (body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant)
+                    and isinstance(body[0].value.value, str)):
+                lines.update(range(body[0].lineno, body[0].end_lineno + 1))
+    return lines
+
+
+def module_code_lines(source):
+    """Lines of a module that hold code: its tokens, less docstrings and comments."""
+    skip = docstring_lines(ast.parse(source))
+    not_code = {tokenize.COMMENT, tokenize.NL, tokenize.NEWLINE, tokenize.INDENT,
+                tokenize.DEDENT, tokenize.ENDMARKER, tokenize.ENCODING}
+    code = set()
+    for token in tokenize.generate_tokens(io.StringIO(source).readline):
+        if token.type in not_code:
+            continue
+        code.update(line for line in range(token.start[0], token.end[0] + 1)
+                    if line not in skip)
+    return len(code)
 
 
 def code_lines(lines, node):
@@ -158,9 +188,33 @@ def test_functions_are_short_enough_to_read(name):
 
 @pytest.mark.parametrize("name", sorted(MODULES))
 def test_modules_are_short_enough_to_read(name):
-    limit = 300 if name.rpartition(".")[2] in STEP_MODULES and name.count(".") == 1 else 400
-    length = len(MODULES[name].read_text().splitlines())
-    assert length <= limit, f"{name}: {length} lines, more than {limit}"
+    source = MODULES[name].read_text()
+    length = len(source.splitlines())
+    assert length <= 400, f"{name}: {length} lines, more than 400"
+    if name.rpartition(".")[2] in STEP_MODULES and name.count(".") == 1:
+        code = module_code_lines(source)
+        assert code <= 200, f"{name}: {code} lines of code, more than a step's 200"
+
+
+@pytest.mark.parametrize("name", sorted(MODULES))
+def test_one_statement_per_line(name):
+    source = MODULES[name].read_text()
+    packed = [node.lineno for node in ast.walk(ast.parse(source))
+              if isinstance(node, ast.Assign) and isinstance(node.value, ast.Tuple)
+              and any(isinstance(target, ast.Tuple) for target in node.targets)]
+    assert not packed, f"{name}: `a, b = x, y` packs two statements in one, lines {packed}"
+    semicolons = [token.start[0] for token in
+                  tokenize.generate_tokens(io.StringIO(source).readline)
+                  if token.type == tokenize.OP and token.string == ";"]
+    assert not semicolons, f"{name}: statements joined by ';' on lines {semicolons}"
+
+
+def test_module_code_lines_count_code_alone():
+    source = ('"""Module\ndocstring."""\n\nimport os\n\n\nclass A:\n    """Doc."""\n\n'
+              '    x = (1,\n         2)   # two lines of one statement\n\n'
+              'def f():\n    # a comment\n    return """not a docstring\n    """\n')
+    # import, class line, the two lines of x, def line, the two lines of the string
+    assert module_code_lines(source) == 7
 
 
 def test_code_lines_leave_out_docstring_comments_and_blank_lines():

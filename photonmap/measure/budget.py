@@ -52,7 +52,8 @@ class Calibration:
     @property
     def work(self):
         """W: the seconds of the defaults' work, less the fixed cost (at least 0)."""
-        (q1, q2), (t1, t2) = self.fractions, self.seconds
+        q1, q2 = self.fractions
+        t1, t2 = self.seconds
         return max((t2 - t1) / (q2 - q1), 0.0)
 
     @property
@@ -103,7 +104,9 @@ def calibrate(scene, settings, *, workers):
     Calibration; its fractions are the pixel fractions the image sizes gave
     """
     render(scene, smaller(settings, CALIBRATION[0]), workers=workers)    # starts the
-    fractions, seconds = [], []                          # workers and their ray tracers
+    # workers and their ray tracers
+    fractions = []
+    seconds = []
     for fraction in CALIBRATION:
         small = smaller(settings, fraction)
         start = time.perf_counter()
@@ -135,7 +138,8 @@ def render_in_seconds(scene, settings, seconds, *, workers, progress=False):
     scale = calibration.scale_for(left)
     final = scaled(settings, scale)
     result = render(scene, final, progress=progress, workers=workers)
-    (q1, q2), (t1, t2) = calibration.fractions, calibration.seconds
+    q1, q2 = calibration.fractions
+    t1, t2 = calibration.seconds
     predicted = seconds - left + calibration.fixed + calibration.work * scale
     caustic = (f", {final.caustic_photons:,} caustic photons"
                if make_plan(scene, final).caustic_map else "")

@@ -215,7 +215,8 @@ def plane_image(scene, width, height, quadrature=PIXEL_QUADRATURE):
         raise ValueError(f"{scene.name}: the camera sees beyond the floor's plane")
     t = dot(plane_point[None, :] - origin, np.broadcast_to(plane_normal, origin.shape)) / along
     position = origin + t[:, None] * direction
-    low, high = corners.reshape(-1, 3).min(axis=0), corners.reshape(-1, 3).max(axis=0)
+    low = corners.reshape(-1, 3).min(axis=0)
+    high = corners.reshape(-1, 3).max(axis=0)
     margin = 1e-9 * scene.extent
     if np.any(position < low - margin) or np.any(position > high + margin):
         raise ValueError(f"{scene.name}: the camera sees past the floor's edges")

@@ -121,7 +121,10 @@ def render_steps(scene, settings, seed, budget, mode, gather_rays=0):
     first after the first): a render's eye rays, shadow rays and gathers cost the same at
     any photon count, so the time grows slowly at first.
     """
-    photons, rays, spent, times = FIRST_PHOTONS, gather_rays, 0.0, []
+    photons = FIRST_PHOTONS
+    rays = gather_rays
+    spent = 0.0
+    times = []
     while True:
         if budget is not None and times:
             growth = 2.0 if len(times) == 1 else max(times[-1] / times[-2], 1.0)

@@ -88,7 +88,8 @@ def bsdf_dict(material):
                          "differ in colour, which Mitsuba's blendbsdf renders wrongly "
                          "(photonmap/measure/mitsuba.py)")
     # A blend of the first parts is blended with the next, its weight the next's share
-    bsdf, weight_so_far = None, 0.0
+    bsdf = None
+    weight_so_far = 0.0
     for (_, reflectance, make), weight in zip(parts, weights):
         part = make(np.asarray(reflectance) / weight, material)
         if bsdf is None:

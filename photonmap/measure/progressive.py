@@ -207,7 +207,8 @@ def update_statistics(statistics, found, alpha):
     visible point (or without photons) keep their radius; those without a visible point
     add 1 to C (their pass found no light, over the whole disc).
     """
-    pixel, count = found.pixel, found.count
+    pixel = found.pixel
+    count = found.count
     n_old = statistics.count[pixel]
     total = n_old + count
     ratio = np.where(total > 0, (n_old + alpha * count) / np.where(total > 0, total, 1.0),
@@ -297,7 +298,8 @@ def progressive_passes(scene, settings, *, tracer=None, timer=None):
     start = time.perf_counter()
     # Child p of the first child is pass p's seed; the second seeds the pixels' shifts
     root, shift_seed = np.random.SeedSequence(settings.seed).spawn(2)
-    statistics, last_pass = None, 0.0
+    statistics = None
+    last_pass = 0.0
     with open_workers(settings.workers) as workers:
         # The tasks read the settings as numbers: open workers stay here
         context = PassContext(

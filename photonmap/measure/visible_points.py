@@ -115,8 +115,9 @@ def trace_visible_points(scene, tracer, camera, pixel, materials, *, rng, shadow
         hits = tracer.intersect(origin, direction)
         keep = np.flatnonzero(hits.hit)
         hits = hits.select(keep)
-        direction, path, throughput = take(direction, keep), np.take(path, keep), take(
-            throughput, keep)
+        direction = take(direction, keep)
+        path = np.take(path, keep)
+        throughput = take(throughput, keep)
         material = hits.material
 
         # Emitted light, seen by the camera or through mirrors and glass
@@ -125,7 +126,8 @@ def trace_visible_points(scene, tracer, camera, pixel, materials, *, rng, shadow
         direct[np.take(path, seen)] += (take(throughput, seen) * take(
             materials.emission, np.take(material, seen)))
         side = np.where(entering, 1.0, -1.0)[:, None]
-        normal, geometric = side * hits.shading_normal, side * hits.geometric_normal
+        normal = side * hits.shading_normal
+        geometric = side * hits.geometric_normal
         rho_d = take(materials.diffuse, material)
         if shadow_rays:
             add_direct_light(scene, tracer, direct, path, throughput, hits.position, normal,
@@ -169,7 +171,8 @@ def disc_coverage(tracer, points, radius, *, normal_cos=DEFAULT_NORMAL_COS, rng)
     (v,) float64, the mean over COVERAGE_PROBES probes of 1 / |n_y . n| where the probe
     landed and 0 where it did not: 1 on a flat surface that fills the disc
     """
-    v, k = len(points.position), COVERAGE_PROBES
+    v = len(points.position)
+    k = COVERAGE_PROBES
     if v == 0:
         return np.zeros(0)
     tangent, bitangent = orthonormal_basis(points.normal)
@@ -180,7 +183,8 @@ def disc_coverage(tracer, points, radius, *, normal_cos=DEFAULT_NORMAL_COS, rng)
     offset = ((r * np.cos(phi))[..., None] * tangent[:, None, :]
               + (r * np.sin(phi))[..., None] * bitangent[:, None, :])    # (v, k, 3)
     # Down through the slab: from SLAB R above the tangent plane, 2 SLAB R long
-    normal, reach = np.repeat(points.normal, k, axis=0), np.repeat(radius, k)
+    normal = np.repeat(points.normal, k, axis=0)
+    reach = np.repeat(radius, k)
     origin = ((points.position[:, None, :] + offset).reshape(-1, 3)
               + (SLAB * reach)[:, None] * normal)
     hits = tracer.intersect(origin, -normal)
@@ -218,7 +222,8 @@ def gather_photons(points, radius, photon_tree, photon_normal, photon_power, *,
     flux : (v, 3) float64, the photons' summed power [W] (not yet weighted)
     """
     v = len(points.position)
-    count, flux = np.zeros(v), np.zeros((v, 3))
+    count = np.zeros(v)
+    flux = np.zeros((v, 3))
     if v == 0 or photon_tree.n == 0:
         return count, flux
     group = np.floor(np.log(radius / radius.min()) / np.log(RADIUS_GROUP)).astype(np.int64)
@@ -229,13 +234,16 @@ def gather_photons(points, radius, photon_tree, photon_normal, photon_power, *,
             batch = members[start:start + GATHER_BATCH]
             pairs = cKDTree(take(points.position, batch)).sparse_distance_matrix(
                 photon_tree, float(radius[batch].max()), output_type="ndarray")
-            point, photon = batch[pairs["i"]], pairs["j"]
-            normal, reach = take(points.normal, point), np.take(radius, point)
+            point = batch[pairs["i"]]
+            photon = pairs["j"]
+            normal = take(points.normal, point)
+            reach = np.take(radius, point)
             height = dot(take(photon_tree.data, photon) - take(points.position, point), normal)
             inside = ((pairs["v"] < reach) & (dot(normal, take(photon_normal, photon))
                                               >= normal_cos)
                       & (np.abs(height) <= SLAB * reach))
-            point, photon = point[inside], photon[inside]
+            point = point[inside]
+            photon = photon[inside]
             count += np.bincount(point, minlength=v)
             power = take(photon_power, photon)
             for channel in range(3):
@@ -282,7 +290,8 @@ def pixel_task(context, chunk):
     ``photon_power``.
     """
     first, stop, seed, number = chunk
-    settings, rng = context.settings, np.random.default_rng(seed)
+    settings = context.settings
+    rng = np.random.default_rng(seed)
     points, direct = trace_visible_points(
         context.scene, context.tracer, context.camera, np.arange(first, stop),
         context.materials, rng=rng, shadow_rays=settings.shadow_rays,

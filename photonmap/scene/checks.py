@@ -115,7 +115,8 @@ def read_camera(path, table):
 def read_materials(path, table, allow_empty=False):
     if not isinstance(table, dict) or not (table or allow_empty):
         raise SceneError(path, "materials", "the scene needs at least one material")
-    materials, index = [], {}
+    materials = []
+    index = {}
     for name, entry in table.items():
         materials.append(read_material(path, f"materials.{name}", name, entry))
         index[name] = len(materials) - 1

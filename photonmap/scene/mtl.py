@@ -18,7 +18,8 @@ DEFAULT_DIFFUSE = 0.8          # Kd of a material the files do not define
 
 def read_mtl(path):
     """{material name: {key: [words]}} of an MTL file, as written."""
-    materials, current = {}, None
+    materials = {}
+    current = None
     for number, keyword, arguments in read_statements(path):
         if keyword == "newmtl":
             current = materials.setdefault(" ".join(arguments), {})
@@ -55,7 +56,8 @@ def mtl_material(path, entry, name, keys):
     (Material, kind, left_out): kind is "diffuse", "mirror", "glass" or a mixture joined
     by " + ", with "emitter" where Ke > 0; left_out lists the keys not read.
     """
-    written, keys = keys, {key.lower(): value for key, value in keys.items()}
+    written = keys
+    keys = {key.lower(): value for key, value in keys.items()}
     try:
         kd = mtl_numbers(keys, "kd", [DEFAULT_DIFFUSE] * 3)
         ks = mtl_numbers(keys, "ks", [0.0] * 3)
@@ -99,7 +101,8 @@ def obj_materials(path, entry, obj_file, mesh):
     descriptions : list of str, for each: how it was read and what was left out
     notes : list of str, about the MTL files (missing, or none named)
     """
-    defined, notes = {}, []
+    defined = {}
+    notes = []
     for library in mesh.mtllibs:
         mtl_file = obj_file.parent / library
         if mtl_file.exists():
@@ -108,7 +111,8 @@ def obj_materials(path, entry, obj_file, mesh):
             notes.append(f"MTL file {library} not found beside {obj_file.name}")
     if not mesh.mtllibs:
         notes.append(f"{obj_file.name} names no MTL file (mtllib)")
-    materials, descriptions = [], []
+    materials = []
+    descriptions = []
     for name in mesh.material_names:
         if name in defined:
             material, kind, left_out = mtl_material(path, entry, name, defined[name])

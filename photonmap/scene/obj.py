@@ -74,7 +74,9 @@ class ObjMesh:
 def read_statements(path):
     """[(line number, keyword, arguments)] of a file: comments cut, continued lines joined."""
     text = Path(path).read_text(encoding="utf-8-sig", errors="replace")  # CRLF read as LF
-    statements, pending, first = [], "", 0
+    statements = []
+    pending = ""
+    first = 0
     for number, line in enumerate(text.split("\n"), start=1):
         line = line.split("#", 1)[0].rstrip()
         if not pending:
@@ -114,7 +116,8 @@ def read_face(path, number, arguments, counts):
     if len(arguments) < 3:
         raise SceneError(path, f"line {number}", f"a face needs 3 or more corners, not "
                                                  f"{len(arguments)}")
-    vertices, normals = [], []
+    vertices = []
+    normals = []
     for corner in arguments:
         parts = corner.split("/")
         if len(parts) > 3 or not parts[0]:
@@ -169,8 +172,13 @@ def read_obj(path):
     lines = {"v": [], "vn": []}
     counts = {"v": 0, "vt": 0, "vn": 0}
     faces = []              # (line, [vertex index], [normal index], material, group, smoothing)
-    materials, groups, mtllibs, left_out = {}, {}, [], Counter()
-    material, group, smoothing = None, None, 0
+    materials = {}
+    groups = {}
+    mtllibs = []
+    left_out = Counter()
+    material = None
+    group = None
+    smoothing = 0
     for number, keyword, arguments in read_statements(path):
         if keyword in ("v", "vn"):
             rows[keyword].append(arguments)
@@ -241,7 +249,9 @@ def build_mesh(path, positions, normals_read, faces, materials, groups, mtllibs,
         raise SceneError(path, "f", "every triangle has zero area")
     if not np.all(keep):
         left_out["zero-area triangles"] = int(np.sum(~keep))
-    face, corner, triangles = face[keep], corner[keep], triangles[keep]
+    face = face[keep]
+    corner = corner[keep]
+    triangles = triangles[keep]
     normals, sources = corner_normals(triangles, corner_normal[corner], smoothed[corner],
                                       smooth[corner], normals_read)
     return ObjMesh(triangles, normals, material[face], group[face], line[face],

@@ -80,8 +80,12 @@ def scene_from_dict(data, path="<dict>"):
     materials, material_index = read_materials(path, data.get("materials", {}),
                                                allow_empty=brings_materials)
 
-    triangles, normals, material_of = [], [], []
-    shapes, area_lights, notes = [], [], []
+    triangles = []
+    normals = []
+    material_of = []
+    shapes = []
+    area_lights = []
+    notes = []
     start = 0
     if not isinstance(shape_list, list):
         raise SceneError(path, "shapes", "must be an array of tables ([[shapes]])")
@@ -90,19 +94,8 @@ def scene_from_dict(data, path="<dict>"):
         if isinstance(entry, dict) and "name" in entry:
             entry_name += f" ({entry['name']})"
         shape_name = str(entry.get("name", f"shape{number}")) if isinstance(entry, dict) else ""
-        if is_obj_with_mtl(entry):
-            # One shape per MTL material; the materials join the scene's table
-            obj_parts, shape_notes = obj_shape_parts(path, entry_name, entry, shape_name)
-            parts = []
-            for part_name, material, part_triangles, part_normals in obj_parts:
-                material_index[part_name] = len(materials)
-                materials.append(replace(material, name=part_name))
-                parts.append((part_name, part_triangles, part_normals,
-                              material_index[part_name]))
-        else:
-            shape_triangles, shape_normals, material, shape_notes = read_shape(
-                path, entry_name, entry, material_index)
-            parts = [(shape_name, shape_triangles, shape_normals, material)]
+        parts, shape_notes = shape_parts(path, entry_name, entry, shape_name, materials,
+                                         material_index)
         notes += [f"{entry_name}: {note}" for note in shape_notes]
         for part_name, part_triangles, part_normals, material in parts:
             count = len(part_triangles)
@@ -134,6 +127,24 @@ def scene_from_dict(data, path="<dict>"):
         notes=tuple(notes))
 
 
+def shape_parts(path, entry_name, entry, shape_name, materials, material_index):
+    """The parts of one [[shapes]] entry: [(name, triangles, normals, material index)]
+    and the notes its reading made. An OBJ that brings its own materials gives one part
+    per MTL material, and its materials join the scene's (``materials`` and
+    ``material_index`` grow)."""
+    if not is_obj_with_mtl(entry):
+        triangles, normals, material, notes = read_shape(path, entry_name, entry,
+                                                         material_index)
+        return [(shape_name, triangles, normals, material)], notes
+    obj_parts, notes = obj_shape_parts(path, entry_name, entry, shape_name)
+    parts = []
+    for part_name, material, triangles, normals in obj_parts:
+        material_index[part_name] = len(materials)
+        materials.append(replace(material, name=part_name))
+        parts.append((part_name, triangles, normals, material_index[part_name]))
+    return parts, notes
+
+
 def is_obj_with_mtl(entry):
     """A mesh shape whose .obj file brings its own materials (it names none)."""
     return (isinstance(entry, dict) and entry.get("type") == "mesh" and "material" not in entry
@@ -160,7 +171,8 @@ def obj_scene(path):
                         "intensity": 1.0}]}
     scene = scene_from_dict(data, path=path)
     vertices = scene.triangles.reshape(-1, 3)
-    low, high = vertices.min(axis=0), vertices.max(axis=0)
+    low = vertices.min(axis=0)
+    high = vertices.max(axis=0)
     center = 0.5 * (low + high)
     radius = max(float(np.max(np.linalg.norm(vertices - center, axis=1))), 1e-9)
     notes = list(scene.notes)

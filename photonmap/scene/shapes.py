@@ -168,7 +168,8 @@ def obj_shape_parts(path, entry, table, shape_name):
     mesh = scene_obj(path, entry, obj_file)
     materials, descriptions, notes = obj_materials(path, f"{entry}.file", obj_file, mesh)
     matrix = read_transform(path, entry, table)
-    parts, notes = [], [f"{obj_file.name}: " + obj_summary(mesh)] + notes
+    parts = []
+    notes = [f"{obj_file.name}: " + obj_summary(mesh)] + notes
     for number, (name, material) in enumerate(zip(mesh.material_names, materials)):
         mine = mesh.material == number
         if np.any(mine):
@@ -223,7 +224,8 @@ def place(triangles, normals, matrix):
     A mirroring matrix (negative determinant) would turn the triangles inside out, so
     their winding is flipped back: the geometric normal keeps pointing outward.
     """
-    linear, offset = matrix[:3, :3], matrix[:3, 3]
+    linear = matrix[:3, :3]
+    offset = matrix[:3, 3]
     placed = triangles @ linear.T + offset
     normal_matrix = np.linalg.inv(linear).T
     placed_normals = normals @ normal_matrix.T
@@ -241,7 +243,8 @@ def make_area_light(path, entry, name, triangles, radiance):
     keep = area > 0
     if not np.any(keep):
         raise SceneError(path, entry, "an emissive shape of zero area cannot emit")
-    triangles, area = triangles[keep], area[keep]
+    triangles = triangles[keep]
+    area = area[keep]
     total = float(area.sum())
     return AreaLight(name, triangles, face_normals(triangles), area, total,
                      radiance, np.pi * total * radiance)

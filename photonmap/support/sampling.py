@@ -148,7 +148,9 @@ def orthonormal_basis(normal):
     division by zero; ``sign = copysign(1, normal_z)``, so the frame flips where the
     normal crosses the plane z = 0 (-0.0 counting as below it).
     """
-    x, y, z = normal[:, 0], normal[:, 1], normal[:, 2]
+    x = normal[:, 0]
+    y = normal[:, 1]
+    z = normal[:, 2]
     sign = np.copysign(1.0, z)
     a = -1.0 / (sign + z)
     b = x * y * a
@@ -163,8 +165,12 @@ def to_world(local, normal):
     ``w = l_x t + l_y b + l_z n`` in the frame of :func:`orthonormal_basis`, written out
     component by component (the same numbers, without building the (n, 3) tangents).
     """
-    x, y, z = normal[:, 0], normal[:, 1], normal[:, 2]
-    lx, ly, lz = local[:, 0], local[:, 1], local[:, 2]
+    x = normal[:, 0]
+    y = normal[:, 1]
+    z = normal[:, 2]
+    lx = local[:, 0]
+    ly = local[:, 1]
+    lz = local[:, 2]
     sign = np.copysign(1.0, z)
     a = -1.0 / (sign + z)
     b = x * y * a

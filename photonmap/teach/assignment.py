@@ -45,7 +45,8 @@ PACKAGE = "photonmap"
 STEPS = ("emit", "scatter", "store", "gather", "caustics")
 TAGS = {"emit": "1A", "scatter": "1B", "store": "1C", "gather": "2C", "caustics": "2D"}
 MARK = re.compile(r"^\s*# Assignment (\d[A-D]\.\d+)\s*$")
-LEAST_MARKS, MOST_MARKS = 2, 8
+LEAST_MARKS = 2
+MOST_MARKS = 8
 
 
 class AssignmentError(ValueError):

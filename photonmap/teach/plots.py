@@ -100,7 +100,8 @@ def feature_edges(triangles, degrees=20.0):
     normal = cross / np.maximum(np.linalg.norm(cross, axis=1, keepdims=True), 1e-300)
     normal = np.concatenate([normal, normal, normal])                  # (3t, 3)
     # The same edge in two triangles: the same two end points, in either order
-    a, b = np.round(edges[:, 0], 9), np.round(edges[:, 1], 9)
+    a = np.round(edges[:, 0], 9)
+    b = np.round(edges[:, 1], 9)
     difference = a - b
     first_axis = np.argmax(difference != 0, axis=1)
     swap = difference[np.arange(len(a)), first_axis] > 0
