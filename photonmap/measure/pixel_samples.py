@@ -14,18 +14,9 @@ unbiased; but the q_j of one pixel spread evenly through the cube, so its sample
 clump. (Every other random number of the path, the light samples, the roulette and the
 later bounces, is drawn independently as before.)
 
-Measured on ``cornell`` at 256x256 against Mitsuba's reference: relative MSE (less the
-reference's own noise) times spp, the per-sample noise, was 0.355 with independent samples
-at any spp (seeds 1000 + s, when roulette began at the second hit); with one shift per
-pixel 0.23 at 64 spp and 0.20 at 256 (what makes the difference is the first bounce; the
-pixel's own jitter gives 4%, the second bounce 4%). With roulette from the third hit
-(``reference.ROULETTE_FROM``), at 64 spp (seed 3, one process) and 256 spp (seed 1):
-
-    replicates                 1        4 (these)   8        16
-    64 spp                     0.177    0.207       0.246    0.248
-    256 spp                    -        0.179       0.192    0.214
-
-A replicate's points spread the more evenly the more of them it has, so fewer replicates
+What this gains (the per-sample noise, relative MSE times spp, against independent
+samples, and the number of replicates) is measured on ``docs/validation.md``. A
+replicate's points spread the more evenly the more of them it has, so fewer replicates
 give the lower error; four still give every pixel an error estimate (below).
 
 The cost of this is that a pixel's samples are no longer independent, so its sample
