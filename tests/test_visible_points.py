@@ -76,6 +76,47 @@ def test_a_disc_that_stays_on_its_surface_is_covered_exactly(cornell_tracer, pla
     np.testing.assert_allclose(share, 1.0, rtol=1e-9)
 
 
+def front_face(scene, name):
+    """The centre (3,) and unit normal (3,) of the face of box ``name`` that looks most
+    towards the camera (+z), from the scene's own triangles."""
+    shape = next(shape for shape in scene.shapes if shape.name == name)
+    triangles = scene.triangles[shape.start:shape.stop]                # (t, 3, 3)
+    normal = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
+    normal /= np.linalg.norm(normal, axis=1)[:, None]
+    face = np.flatnonzero(normal[:, 2] > normal[:, 2].max() - 1e-9)
+    return triangles[face].reshape(-1, 3).mean(axis=0), normal[face[0]]
+
+
+@pytest.mark.parametrize("box", ["small box", "large box"])
+def test_the_floor_under_a_box_is_not_covered(cornell_tracer, box):
+    # A visible point on the floor R / 2 in front of a box's face: the floor goes on
+    # under the box (the large box's bottom is 1 cm below the floor, the small box's on
+    # it), but no photon reaches it there, so only the segment in front of the face
+    # counts: f = 0.8045 (R = 3 cm). Seed 0.
+    scene = load_scene("cornell")
+    centre, normal = front_face(scene, box)
+    radius, d = 0.03, 0.015
+    position = np.array([centre[0], -1.0, centre[2]]) + d * normal
+    mean, share = coverage_at(cornell_tracer, position, np.array([0.0, 1.0, 0.0]), radius)
+    expected = segment_share(d, radius)
+    error = np.sqrt(expected * (1 - expected) / (len(share) * COVERAGE_PROBES))
+    assert abs(mean - expected) <= 4.0 * error, (mean, expected, error)
+
+
+def test_a_face_that_goes_on_below_the_floor_is_covered_above_it(cornell_tracer):
+    # The large box stands 1 cm deep in the floor (its bottom at y = -1.01): a visible
+    # point on its front face R / 2 above the floor sees its face go on below the floor,
+    # where no photon reaches; only the part above the floor counts, f = 0.8045
+    scene = load_scene("cornell")
+    centre, normal = front_face(scene, "large box")
+    radius, d = 0.03, 0.015
+    position = np.array([centre[0], -1.0 + d, centre[2]])
+    mean, share = coverage_at(cornell_tracer, position, normal, radius)
+    expected = segment_share(d, radius)
+    error = np.sqrt(expected * (1 - expected) / (len(share) * COVERAGE_PROBES))
+    assert abs(mean - expected) <= 4.0 * error, (mean, expected, error)
+
+
 def test_coverage_counts_once_a_pass_over_several_eye_chunks():
     # 160x160 pixels are two eye chunks: after 2 passes each pixel's C is at most 2 (one
     # share a pass), and 2 where its discs stayed on open surface, most of the image

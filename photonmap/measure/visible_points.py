@@ -16,25 +16,30 @@ surface, how much of the disc about each lies on that surface, and the photons i
   pi R^2: for probe points p uniform on the disc in the tangent plane at x, a ray from
   SLAB R above p goes down through the slab the gather keeps (below) and must first hit
   a surface within R of x whose normal agrees with n (the photons' own test,
-  ``n_p . n >= normal_cos``); a hit counts 1 / |n_y . n|, the surface's area over the
-  disc's, and f is the mean over COVERAGE_PROBES probes, one in each sector. Beyond a
-  wall or an edge there is no such surface. Where the surface is flat and fills the disc
-  f = 1 exactly, and on a sphere's cap f = 1 on average (its area is pi R^2); as R
-  shrinks f -> 1 everywhere but on the edge itself, so dividing by f pi R^2 instead of
-  pi R^2 keeps the estimate consistent and takes away the darkening along the edges.
-  (Beyond Hachisuka and Jensen, who divide by pi R^2.) What it cannot take away is the
-  blur of the light itself where it changes abruptly: under a box standing on the floor
-  the floor is there but no photon reaches it.
+  ``n_p . n >= normal_cos``), and the way from SLAB R above x to SLAB R above p must be
+  open. Beyond a wall or an edge there is no such surface. Under a box standing on the
+  floor, or where a box's face goes on below the floor (``cornell``'s tall box stands
+  1 cm deep in it), the surface is there but no photon reaches it, and the box's face or
+  the floor stands in the way from x. (A surface behind a thin wall that does receive
+  photons is left out too, while the gather counts its photons: next to such a wall the
+  estimate is bright, in a strip as wide as R.) A landed probe counts 1 / |n_y . n|, the
+  surface's area over the disc's, and f is the mean over COVERAGE_PROBES probes, one in
+  each sector. Where the surface is flat and fills the disc f = 1 exactly, and on a
+  sphere's cap f = 1 on average (its area is pi R^2); as R shrinks f -> 1 everywhere but
+  on the edge itself, so dividing by f pi R^2 instead of pi R^2 keeps the estimate
+  consistent and takes away the darkening along the edges. (Beyond Hachisuka and
+  Jensen, who divide by pi R^2.) What it cannot take away is the blur of the light
+  itself where it changes within R: a visible point in a shadow, within R of its edge,
+  takes in photons from the lit side.
 - **The photons within R** (:func:`gather_photons`): within the sphere of radius R, with
   a normal that agrees, and within a slab of +-R/4 about the tangent plane at x. The
   slab keeps out the photons of a parallel surface close by, which the normal test lets
-  through: on ``cornell`` the light hangs 1 cm under the ceiling, and the ceiling behind
-  it, dark in the light's shadow (0.01 W/(m^2 sr)), read 0.2 from the photons on the
-  light's underside while R > 1 cm, most of the squared bias that was left after the
-  edges. A cap of a sphere of radius rho keeps its area pi R^2 (Archimedes) as long as
-  its sagitta R^2 / (2 rho) is within the slab, R < rho / 2, so curved surfaces lose
-  nothing. One kd-tree over the pass's photons, the points searched in groups of
-  similar radius, pairs added up with ``np.bincount``.
+  through: on ``cornell`` the light hangs 1 cm under the ceiling, and without the slab
+  the ceiling around it, dark in the light's shadow, would take in the photons of the
+  light's underside wherever R > 1 cm. A cap of a sphere of radius rho keeps its area
+  pi R^2 (Archimedes) as long as its sagitta R^2 / (2 rho) is within the slab,
+  R < rho / 2, so curved surfaces lose nothing. One kd-tree over the pass's photons, the
+  points searched in groups of similar radius, pairs added up with ``np.bincount``.
 """
 
 from dataclasses import dataclass, replace
@@ -156,7 +161,9 @@ def trace_visible_points(scene, tracer, camera, pixel, materials, *, rng, shadow
 
 def disc_coverage(tracer, points, radius, *, normal_cos=DEFAULT_NORMAL_COS, rng):
     """The share f of each visible point's disc of ``radius`` that lies on a surface
-    whose photons its gather counts, by area (see the module's docstring).
+    whose photons its gather counts and that is open to the point, by area (see the
+    module's docstring): two rays a probe, one down through the slab and one from
+    above the point to above the probe.
 
     Parameters
     ----------
@@ -185,17 +192,21 @@ def disc_coverage(tracer, points, radius, *, normal_cos=DEFAULT_NORMAL_COS, rng)
     # Down through the slab: from SLAB R above the tangent plane, 2 SLAB R long
     normal = np.repeat(points.normal, k, axis=0)
     reach = np.repeat(radius, k)
-    origin = ((points.position[:, None, :] + offset).reshape(-1, 3)
-              + (SLAB * reach)[:, None] * normal)
+    above = np.repeat(points.position, k, axis=0) + (SLAB * reach)[:, None] * normal
+    origin = above + offset.reshape(-1, 3)
     hits = tracer.intersect(origin, -normal)
     apart = hits.position - np.repeat(points.position, k, axis=0)
     # The surface's normal on the side the probe comes from, against the point's own
     facing = np.abs(dot(hits.geometric_normal, normal))
     agree = np.where(dot(hits.geometric_normal, normal) > 0.0, 1.0, -1.0) * dot(
         hits.shading_normal, normal)
-    landed = (hits.hit & (hits.distance <= 2.0 * SLAB * reach) & (agree >= normal_cos)
-              & (dot(apart, apart) <= reach**2))
-    area = np.where(landed, 1.0 / np.maximum(facing, normal_cos), 0.0)   # dA = dA_disc / cos
+    landed = np.flatnonzero(hits.hit & (hits.distance <= 2.0 * SLAB * reach)
+                            & (agree >= normal_cos) & (dot(apart, apart) <= reach**2))
+    # Only surface on the visible point's side of anything standing on it or cutting
+    # through it: the probe must start in the same open space as the point
+    landed = landed[~tracer.occluded(take(above, landed), take(origin, landed))]
+    area = np.zeros(v * k)
+    area[landed] = 1.0 / np.maximum(np.take(facing, landed), normal_cos)   # dA = dA_disc / cos
     return area.reshape(v, k).mean(axis=1)
 
 
