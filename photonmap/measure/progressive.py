@@ -36,26 +36,21 @@ all light from the photons, as the 2008 paper does. Emitted light seen by the ca
 through mirrors and glass) is added along the eye path. Photons count for a pixel only if
 their surface normal agrees with the visible point's (``gather.DEFAULT_NORMAL_COS``), as
 in the renderer's gather, and only within R/4 of the visible point's tangent plane
-(``visible_points.SLAB``), so that a parallel surface close by does not lend its photons;
-and the disc's area is f pi R^2, not pi R^2: within R of an edge, a corner or an object
-standing on the surface, where the disc leaves the surface, the paper's estimate is dark
-by up to half and its squared bias falls only as fast as R (the width of that strip),
-passes^(-1/6). On ``cornell`` these two held the squared bias near 1e-3 (1.07e-3 after
-64 passes, 0.85e-3 after 256: the edges, and the ceiling behind the light lit by the
-light's underside 1 cm below it); with them it is about 1.2e-4 to 1.5e-4 from the 4th
-pass on, of which 4e-5 is the reference's own noise (``python -m photonmap converge
-cornell --methods ppm --seconds 120 --seeds 6``: 1.4e-4, 1.9e-4, 1.5e-4, 1.4e-4, 1.3e-4,
-1.2e-4 at 4 to 128 passes; the rise from 4 to 8 passes is the estimate's noise: with
-12 seeds it is 2.05e-4 to 2.15e-4 for seeds 1-12 and 3.16e-4 to 2.04e-4 for seeds
-13-24). What is left is the
-blur of light that changes within R: the dark ceiling just behind the light, the floor
-at the feet of the boxes. Each pass's eye rays are placed in their pixels by a shifted
-Sobol point (``visible_points.pass_jitter``), which takes the relative MSE at 128 passes
-from 0.00046 to 0.00036 at about the same seconds, most of it along the light's edge.
-(Beyond Hachisuka and Jensen, who jitter each pass independently.) The first
-radius R_0 is the median distance from the visible points of a sample of the pixels to
-their ``initial_photons``-th nearest photon of the first pass, direct ones included
-(:func:`initial_radius`).
+(``visible_points.SLAB``), so that a parallel surface close by does not lend its photons
+(on ``cornell`` the light hangs 1 cm under the ceiling); and the disc's area is
+f pi R^2, not pi R^2, f the share of the disc that lies on surface open to the visible
+point (``visible_points.disc_coverage``): within R of an edge, a corner or an object
+standing on the surface, where the disc leaves the surface or runs under the object,
+the paper's estimate is dark by up to half, and its squared bias falls only as fast as
+R, the width of that strip (passes^(-1/6)). (Beyond Hachisuka and Jensen.) What is left
+is the blur of light that changes within R, at a shadow's edge above all: that bias too
+goes with R, so it falls, slowly. Each pass's eye rays are placed in their pixels by a
+shifted Sobol point (``visible_points.pass_jitter``), so that a pixel's passes spread
+evenly over it; that matters most where a pixel straddles an edge, the light's above all,
+which some of its eye rays see and others do not. (Beyond Hachisuka and Jensen, who
+jitter each pass independently.) The first radius R_0 is the median distance from the
+visible points of a sample of the pixels to their ``initial_photons``-th nearest photon
+of the first pass, direct ones included (:func:`initial_radius`).
 
 Work and randomness: ``SeedSequence(settings.seed)`` has two children. Pass p draws from
 child p of the first, its photons from one child of that (``passes.photon_pass``, chunks
