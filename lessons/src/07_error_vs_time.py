@@ -124,7 +124,13 @@ plt.show()
 #   photons double, while its bias falls as the sphere shrinks ($r^2 \propto k/N$, lesson
 #   4). Jensen's render keeps the map one bounce away, so both are smaller.
 # - **Progressive photon mapping** shrinks its radius pass by pass and adds up every
-#   pass's photons: its bias and its variance both fall, and the method is consistent.
+#   pass's photons: its variance falls as the passes add up and its bias as the radius
+#   shrinks, so the method is consistent. The bias falls slowly, though: with
+#   $\alpha = 2/3$ the radius shrinks as $P^{-1/6}$ after $P$ passes, and the bias left is
+#   the light blurred over that radius where it changes abruptly, at a shadow's edge.
+#   What a measured bias² keeps besides, whatever the method, is the reference's own
+#   noise and any difference between the scene the reference was rendered from and ours
+#   (`docs/error-vs-time.md` has both for the full image).
 
 # %%
 fig, axes = plt.subplots(1, len(rows), figsize=(15, 3.8), sharex=True, sharey=True)
