@@ -95,7 +95,8 @@ def test_the_floor_under_a_box_is_not_covered(cornell_tracer, box):
     # counts: f = 0.8045 (R = 3 cm). Seed 0.
     scene = load_scene("cornell")
     centre, normal = front_face(scene, box)
-    radius, d = 0.03, 0.015
+    radius = 0.03
+    d = 0.015
     position = np.array([centre[0], -1.0, centre[2]]) + d * normal
     mean, share = coverage_at(cornell_tracer, position, np.array([0.0, 1.0, 0.0]), radius)
     expected = segment_share(d, radius)
@@ -109,7 +110,8 @@ def test_a_face_that_goes_on_below_the_floor_is_covered_above_it(cornell_tracer)
     # where no photon reaches; only the part above the floor counts, f = 0.8045
     scene = load_scene("cornell")
     centre, normal = front_face(scene, "large box")
-    radius, d = 0.03, 0.015
+    radius = 0.03
+    d = 0.015
     position = np.array([centre[0], -1.0 + d, centre[2]])
     mean, share = coverage_at(cornell_tracer, position, normal, radius)
     expected = segment_share(d, radius)
