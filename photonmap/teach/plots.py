@@ -64,6 +64,25 @@ def draw_scene(ax, scene, alpha=0.05, lights=True, shapes=None):
     """
     from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection
 
+    for colour, triangles, edges in scene_outlines(scene, lights, shapes):
+        x, y, z = plot_coordinates(triangles)
+        faces = np.stack([x, y, z], axis=1).reshape(-1, 3, 3)
+        ax.add_collection3d(Poly3DCollection(faces, facecolor=(*colour, alpha),
+                                             edgecolor="none"))
+        if len(edges):
+            x, y, z = plot_coordinates(edges)
+            ax.add_collection3d(Line3DCollection(
+                np.stack([x, y, z], axis=1).reshape(-1, 2, 3), colors=[colour],
+                linewidths=1.0))
+    low, high = scene.bounds
+    set_equal_box(ax, low, high)
+    return ax
+
+
+def scene_outlines(scene, lights=True, shapes=None):
+    """(colour (3,), triangles (t, 3, 3), feature edges (e, 2, 3)) of each shape drawn:
+    what :func:`draw_scene` and the 3-D views of :mod:`photonmap.teach.widgets` draw."""
+    outlines = []
     for shape in scene.shapes:
         if shapes is not None and shape.name not in shapes:
             continue
@@ -74,19 +93,8 @@ def draw_scene(ax, scene, alpha=0.05, lights=True, shapes=None):
             if not lights:
                 continue
             colour = np.array([1.0, 0.75, 0.0])
-        x, y, z = plot_coordinates(triangles)
-        faces = np.stack([x, y, z], axis=1).reshape(-1, 3, 3)
-        ax.add_collection3d(Poly3DCollection(faces, facecolor=(*colour, alpha),
-                                             edgecolor="none"))
-        edges = feature_edges(triangles)                               # (e, 2, 3)
-        if len(edges):
-            x, y, z = plot_coordinates(edges)
-            ax.add_collection3d(Line3DCollection(
-                np.stack([x, y, z], axis=1).reshape(-1, 2, 3), colors=[colour],
-                linewidths=1.0))
-    low, high = scene.bounds
-    set_equal_box(ax, low, high)
-    return ax
+        outlines.append((colour, triangles, feature_edges(triangles)))
+    return outlines
 
 
 def feature_edges(triangles, degrees=20.0):
