@@ -13,14 +13,17 @@
 # > Choose a random value p ∈ [0,1]. Where p falls in the probability map of the surface
 # > determines whether the photon is reflected, refracted or absorbed."*
 #
-# The code of this step is `photonmap/scatter.py`; it re-uses the renderer's ray tracer,
+# (The scan of that slide is garbled after "Choose a random value p ∈ [0,1].": the words
+# "Where p falls in the probability map" are the transcriber's reconstruction, as the list
+# of corrections at the end of `lessons/LECTURE.md` says.) The code of this step is `photonmap/scatter.py`; it re-uses the renderer's ray tracer,
 # `photonmap/support/trace.py`. In this notebook you will learn
 #
 # 1. what a photon's **path** through the Cornell box looks like, hit by hit;
 # 2. how **Russian roulette** turns a material's reflectances into the probabilities
 #    $p_d, p_s, p_t$ of its outcomes, and that the outcomes really happen that often;
 # 3. why a surviving photon's power is **scaled by $\rho / p$**, and why that keeps the
-#    power of a photon constant while the *number* of photons goes down.
+#    power of a photon's brightest channel constant while the *number* of photons goes
+#    down.
 #
 # Beyond the slides: "reflected" is two outcomes here, diffusely (probability $p_d$) and
 # specularly ($p_s$); with RGB power the probabilities are Jensen's, from the brightest
@@ -89,15 +92,16 @@ plt.show()
 # Each path ends where the roulette absorbed the photon (its last dot) or where it left
 # the box through the open front (a last segment we cannot draw: it hits nothing).
 # The colour a photon carries changes as it goes: here is the power, per RGB channel, of
-# the longest path at each of its hits. Every bounce multiplies the power by
-# $\rho_d / p_d$; the white walls reflect red best, so the photon grows redder, while its
-# brightest channel keeps its value (section 3 says why).
+# the longest path at each of its hits. Every bounce multiplies channel $c$ by
+# $\rho_{d,c} / p_d$, so the wall it bounces off tints it: a white wall, which reflects red
+# best, and the red wall make it redder, the green wall greener. Whichever channel is the
+# brightest keeps the value the photon left the light with (section 3 says why).
 
 # %%
 longest = records.power[path_of == np.argmax(hits)]
-print("bounce    R [uW]    G [uW]    B [uW]")
+print("bounce    R [uW]    G [uW]    B [uW]   brightest")
 for bounce, (r, g, b) in enumerate(longest * 1e6):
-    print(f"{bounce:6d}  {r:8.3f}  {g:8.3f}  {b:8.3f}")
+    print(f"{bounce:6d}  {r:8.3f}  {g:8.3f}  {b:8.3f}   {'RGB'[np.argmax([r, g, b])]}")
 
 # %% [markdown]
 # ## 2. Russian roulette: the probability map of each material
@@ -217,9 +221,13 @@ for name, material in materials.items():
 # %% [markdown]
 # Now the whole box: 50,000 photons from the lamp (`emit.emit_photons`), scattered until
 # each is absorbed or escapes (`scatter.trace_photons`): the chain the renderer runs on
-# each chunk of its photon pass (`photonmap/passes.py`). Left: how
-# many photons are stored at each bounce. Right: the power of each stored photon in its
-# brightest channel, the same at every bounce.
+# each chunk of its photon pass (`photonmap/passes.py`). Left: how many photons are
+# stored at each bounce; the dotted line is how many there would be without roulette,
+# when only the box's open front takes photons away (at the rate this run measures,
+# printed below the plots). Right: the mean power per channel of the photons stored at
+# each bounce (coloured), which drifts towards red as the white walls tint the light, and
+# the power of each photon's brightest channel (black: its least and its largest value at
+# each bounce, one line), the same at every bounce.
 
 # %%
 records, stats = scatter.trace_photons(cornell, tracer,
@@ -227,10 +235,16 @@ records, stats = scatter.trace_photons(cornell, tracer,
 per_bounce = np.bincount(records.bounces)
 peak = records.power.max(axis=1)                         # (records,) brightest channel [W]
 bounce = np.arange(len(per_bounce))
+# Without roulette a photon leaves the box only through its open front. Each photon whose
+# first ray hits the box is stored at bounce 0; the others escaped at once, and the rest
+# of the escapes are of photons that left a wall
+escaped_from_a_wall = stats.escaped - (stats.emitted - per_bounce[0])
+escape_rate = escaped_from_a_wall / stats.diffuse        # of the photons leaving a wall
 
 fig, (left, right) = plt.subplots(1, 2, figsize=(12, 4))
 left.semilogy(bounce, per_bounce, "o-", color="tab:purple", label="stored photons")
-left.axhline(per_bounce[0], color="k", ls=":", label="without roulette (until a cap)")
+left.semilogy(bounce, per_bounce[0] * (1 - escape_rate) ** bounce, "k:",
+              label=f"without roulette: {escape_rate:.0%} escape a bounce")
 left.set(xlabel="bounces before the hit", ylabel="photons stored",
          title="roulette: the number of photons falls geometrically")
 left.grid(True, which="both", alpha=0.3)
@@ -243,6 +257,10 @@ for channel, line_colour in enumerate(("tab:red", "tab:green", "tab:blue")):
 white = materials["white"]["diffuse"][0]
 right.plot(bounce, mean_power[0, 0] * white ** bounce, "k:",
            label=r"R if every photon were scaled by $\rho_d$ (white: %.3f)" % white)
+peak_least = np.array([peak[records.bounces == b].min() for b in bounce]) * 1e6
+peak_largest = np.array([peak[records.bounces == b].max() for b in bounce]) * 1e6
+right.plot(bounce, peak_largest, "-", color="0.6", lw=4, label="brightest channel: largest")
+right.plot(bounce, peak_least, "k--", lw=1.2, label="brightest channel: least")
 right.set(xlabel="bounces before the hit", ylabel="power per photon [µW]",
           ylim=(0, 1.15 * mean_power.max()),
           title="the brightest channel of a photon keeps its power")
@@ -253,6 +271,8 @@ print(f"brightest channel of every stored photon: {peak.min() * 1e6:.4f} to "
       f"{peak.max() * 1e6:.4f} µW")
 print(f"emitted {stats.emitted:,} photons, stored {stats.stored:,}; outcomes: "
       f"{stats.diffuse:,} diffuse, {stats.absorbed:,} absorbed, {stats.escaped:,} escaped")
+print(f"of the {stats.diffuse:,} photons that left a wall, {escaped_from_a_wall:,} escaped "
+      f"through the open front: {escape_rate:.1%}")
 
 # %% [markdown]
 # ## Exercises
