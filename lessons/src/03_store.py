@@ -32,7 +32,7 @@ import numpy as np
 
 from photonmap import emit, load_scene, scatter
 
-from photonmap.teach import plots
+from photonmap.teach import plots, widgets
 from photonmap import store            # the module under study (exercise 1: your own)
 from photonmap.support.memory import tree_node_bytes
 from photonmap.support.trace import RayTracer
@@ -69,26 +69,27 @@ print(f"total flux in the map: {np.round(photon_map.total_power, 3)} W, emitted:
 # its RGB power divided by the lamp's colour (so a photon straight from the lamp is white)
 # and scaled to its brightest channel. Photons that bounced off the red wall are red, off
 # the green wall green; on the floor, the boxes' footprints hold no photon at all.
+#
+# Beyond the slides: where the notebook runs in Jupyter with the `lessons` extra installed
+# (`pip install -e '.[lessons]'`), the 3-D view turns with the mouse
+# (`photonmap.teach.widgets`); elsewhere it is the still figure below, the view it starts
+# from.
 
 # %%
 lamp_colour = cornell.area_lights[0].power                      # (3,) [W]
 shown = rng.choice(len(photon_map), size=40_000, replace=False)
+widgets.photon_cloud(cornell, photon_map.position[shown],
+                     plots.power_colours(photon_map.power[shown] / lamp_colour),
+                     "40,000 photons of the map, coloured by their power")
 
-fig = plt.figure(figsize=(13, 5.5))
-ax = plots.scene_axes(fig, 121, "40,000 photons of the map, coloured by their power")
-plots.draw_scene(ax, cornell, lights=False)
-ax.set_facecolor("0.15")
-plots.scatter_points(ax, photon_map.position[shown],
-                     plots.power_colours(photon_map.power[shown] / lamp_colour), size=0.6)
-
-ax = fig.add_subplot(122)
+# %%
+fig, ax = plt.subplots(figsize=(6.5, 6))
 floor = np.flatnonzero(photon_map.position[:, 1] < -0.999)       # photons on the floor
 ax.set_facecolor("black")
 ax.scatter(photon_map.position[floor, 0], photon_map.position[floor, 2], s=0.6,
            c=plots.power_colours(photon_map.power[floor] / lamp_colour), linewidths=0)
 ax.set(xlabel="x [m] (red wall at -1, green at +1)", ylabel="z [m] (towards the camera)",
        aspect="equal", title=f"the floor seen from above: {len(floor):,} photons")
-plt.tight_layout()
 plt.show()
 
 # %% [markdown]
@@ -103,7 +104,7 @@ plt.show()
 # - the tree's index array, 8 bytes, and its nodes, a few bytes;
 # - power: float32 RGB, 12 bytes;
 # - incoming direction and surface normal: 3 signed bytes each, $\mathrm{round}(127\,v)$,
-#   good to half a degree;
+#   good to half a degree (below: the largest error over this map's directions);
 # - bounce count and path type, 1 byte each.
 #
 # Jensen's photon (*Realistic Image Synthesis Using Photon Mapping*, the chapter on the
@@ -129,6 +130,10 @@ naive = [("position", 24), ("power", 24), ("direction", 24), ("normal", 24), ("f
 arrays, tree_arrays = photon_map.bytes_per_photon()
 print(f"bytes_per_photon() = (arrays, tree points and index) = ({arrays:.1f}, "
       f"{tree_arrays:.1f}); the tree's nodes, measured: {node_bytes:.1f}")
+decoded = store.decode_unit(store.encode_unit(records.direction)).astype(np.float64)
+cosine = np.clip(np.einsum("ij,ij->i", decoded, records.direction), -1.0, 1.0)
+print(f"largest angle between a photon's direction and its 3-byte code: "
+      f"{np.degrees(np.arccos(cosine)).max():.2f} degrees")
 
 kinds = {"position": "tab:blue", "power": "tab:orange", "direction": "tab:green",
          "normal": "tab:purple", "tree": "tab:gray", "flags": "tab:brown"}
@@ -159,7 +164,7 @@ plt.show()
 # $O(k + \log N)$. We time both for growing $N$ (subsets of the map above), $k = 50$,
 # 128 query points near the surfaces, and check that they find the same photons.
 
-# %%
+# %% tags=["timing"]
 k, queries = 50, 128
 query = (photon_map.position[rng.choice(n, queries)]
          + rng.normal(scale=0.01, size=(queries, 3)))      # (queries, 3) near surfaces [m]
@@ -225,8 +230,8 @@ print(f"at N = {sizes[-1]:,}: brute force {brute[-1] / queries * 1e6:,.0f} µs a
       "(a 256x256 image needs 65,536 per sample)")
 
 # %% [markdown]
-# (Times are of this machine, shared with whatever else runs; the slopes matter more than
-# the numbers.)
+# (The times are those of the machine that last ran this notebook, shared with whatever
+# else ran there; the slopes matter more than the numbers.)
 #
 # ## Exercises
 #
@@ -249,8 +254,8 @@ print(f"at N = {sizes[-1]:,}: brute force {brute[-1] / queries * 1e6:,.0f} µs a
 #    largest angular error, and is it small enough for the radiance estimate of a
 #    diffuse surface? For a glossy one?
 # 3. Jensen's RGBE power takes 4 bytes. Encode the map's power that way and measure the
-#    relative error of the total flux. Does it matter, given lesson 2's "every photon has
-#    the same power"?
+#    relative error of the total flux. Does it matter, given that every stored photon has
+#    the same power in its brightest channel (lesson 2, section 3)?
 # 4. Make the brute force faster by keeping the $|p|^2$ of the photons. Where does the
 #    curve now cross the kd-tree's, counting the build?
 #
