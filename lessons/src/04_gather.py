@@ -16,7 +16,8 @@
 #
 # The step that turns a photon map into light (`photonmap/gather.py`). Beyond the slides:
 # the sphere is the one of the $k$ nearest photons (sections 1 and 2), the filters
-# (section 3) and the normal test (section 4). In this notebook you will learn
+# (section 3), the normal test (section 4), and the sliders of section 5. In this notebook
+# you will learn
 #
 # 1. what the **sphere of radius $r$** around a point holds, when it is the sphere of the
 #    $k$ nearest photons;
@@ -24,7 +25,8 @@
 #    measured as variance and bias against the exact answer;
 # 3. what the **box** and **cone** filters do at a shadow's edge;
 # 4. why a photon must **face the same way** as the surface: the leak at a corner, with and
-#    without the normal test.
+#    without the normal test;
+# 5. how the four settings act together, with a slider for each.
 #
 # To know the exact answer we use only the *direct* photons (0 bounces): the irradiance
 # they estimate is the direct irradiance, which shadow rays to the light compute without
@@ -35,10 +37,11 @@
 import matplotlib.pyplot as plt
 import numpy as np
 
-from photonmap import emit, load_scene, scatter, store
+from photonmap import RenderSettings, emit, load_scene, scatter, store
 from photonmap import gather           # the module under study (exercise 1: your own)
 from photonmap.direct import direct_light
 from photonmap.support.trace import RayTracer
+from photonmap.teach import widgets
 
 rng = np.random.default_rng(5)         # the one seed of this notebook
 cornell = load_scene("cornell")
@@ -116,11 +119,13 @@ plt.show()
 # ## 2. Noise giving way to blur
 #
 # Along a line across the floor, in front of the small box, the direct light falls into the
-# box's shadow and comes back out. A small $k$ gives a small sphere: sharp, but the count of
-# photons in it is a random number, so the estimate is noisy (its relative standard
-# deviation is about $1/\sqrt{k}$). A large $k$ gives a large sphere: smooth, but it averages
-# the light over a disc that reaches into the shadow and out of it: blur, a **bias** that no
-# number of photons removes at fixed $k$.
+# box's shadow and comes back out. A small $k$ gives a small sphere: sharp, but noisy. The
+# sphere always holds $k$ photons; what is random is the radius $r$ it takes to hold them,
+# so the estimate $k\,\Delta\Phi / (\pi r^2)$ varies from point to point and from one map
+# to the next (its relative standard deviation is about $1/\sqrt{k}$). A large $k$ gives a
+# large sphere: smooth, but it averages the light over a disc that reaches into the shadow
+# and out of it: blur, a **bias**. Averaging more maps of the same size does not remove
+# it; only a smaller sphere does.
 
 # %%
 x = np.linspace(-0.95, 0.95, 300)
@@ -146,7 +151,15 @@ plt.show()
 #
 # $$\mathrm{MSE} = \mathrm{bias}^2 + \mathrm{variance}.$$
 #
-# Variance falls like $1/k$; bias grows as the sphere does. The best $k$ lies where they meet.
+# The mean of six maps still holds a sixth of their variance, which is taken off, as lesson
+# 7 does: $\mathrm{bias}^2 \approx \overline{(\bar E - E)^2} - \mathrm{variance}/6$.
+#
+# Variance falls like $1/k$. Bias² grows with $k$ where the sphere grows into the shadow,
+# and it is large at the smallest $k$ as well: the sphere ends at the $k$-th photon, and for
+# photons spread at random (a Poisson process of density $\lambda$) the mean of
+# $k / (\pi r^2)$ is $\lambda\,k/(k-1)$, too high by a factor that matters only for a
+# small $k$. The best $k$ is the one of the least mean squared error; it need not be where
+# the two curves cross (both are printed below the plot).
 
 # %%
 maps = [direct_photon_map(100_000) for _ in range(6)]      # six independent maps
@@ -155,20 +168,22 @@ bias2, variance = [], []
 for k in ks:                                               # a loop over 12 values of k
     E = np.stack([gather.irradiance_estimate(m, line.position, normals, k=int(k),
                                              max_radius=1.0)[0][:, 0] for m in maps])
-    bias2.append(np.mean((E.mean(axis=0) - exact_line) ** 2))
     variance.append(np.mean(E.var(axis=0, ddof=1)))
+    bias2.append(np.mean((E.mean(axis=0) - exact_line) ** 2) - variance[-1] / len(maps))
 bias2, variance = np.array(bias2), np.array(variance)
 
 fig, ax = plt.subplots(figsize=(8, 4.5))
 ax.loglog(ks, variance, "o-", label="variance (noise)")
-ax.loglog(ks, bias2, "s-", label="bias² (blur)")
+ax.loglog(ks, bias2, "s-", label="bias² (blur, and k/(k-1) at small k)")
 ax.loglog(ks, variance + bias2, "k^-", label="mean squared error")
 ax.set(xlabel="photons per estimate k", ylabel="squared error [(W/m²)²]",
        title="noise against blur along the line (6 maps of 100,000 photons)")
 ax.grid(True, which="both", alpha=0.3)
 ax.legend()
 plt.show()
-print(f"least mean squared error at k = {ks[np.argmin(variance + bias2)]}")
+crossed = np.flatnonzero((bias2[1:] > variance[1:]) & (bias2[:-1] <= variance[:-1]))
+print(f"least mean squared error at k = {ks[np.argmin(variance + bias2)]}; bias² passes "
+      f"the variance between k = {ks[crossed[0]]} and k = {ks[crossed[0] + 1]}")
 
 # %% [markdown]
 # ## 3. Box and cone filters
@@ -179,33 +194,38 @@ print(f"least mean squared error at k = {ks[np.argmin(variance + bias2)]}")
 #
 # $$E(x) \approx \frac{\sum_p w_p \, \Delta\Phi_p}{(1 - \frac{2}{3k_c})\, \pi r^2}.$$
 #
-# Photons near $x$ count more, which sharpens edges at the same $k$. A Gaussian filter
+# Photons near $x$ count more, which sharpens edges a little at the same $k$. A Gaussian
+# filter
 # (Jensen's, with his $\beta = 1.953$ and, in place of his $\alpha = 0.918$, the
 # $\alpha = 1.7283$ that makes its weights integrate to $\pi r^2$ too) does the same with
 # a smoother weight. Left: the weights against
 # $d/r$; right: the estimates at the shadow's edge, with a large $k$ where blur is the
-# problem.
+# problem, and below the plots each filter's root mean squared error over that stretch.
 
 # %%
 d = np.linspace(0, 1, 200)[None, :]
 fig, (left, right) = plt.subplots(1, 2, figsize=(12, 4.2), width_ratios=(1, 2))
 k = 1000
 edge = (x > -0.2) & (x < 0.95)
+edge_error = {}
 for kind, colour in zip(gather.FILTERS, ("tab:blue", "tab:orange", "tab:green")):
     left.plot(d[0], gather.filter_weights(d, np.ones((1, 1)), kind)[0], color=colour,
               label=kind)
     E, _ = gather.irradiance_estimate(photon_map, line.position, normals, k=k,
                                       max_radius=1.0, filter=kind)
     right.plot(x[edge], E[edge, 0], color=colour, label=f"{kind}, k = {k}")
+    edge_error[kind] = np.sqrt(np.mean((E[edge, 0] - exact_line[edge]) ** 2))
 right.plot(x[edge], exact_line[edge], "k", lw=2, label="exact")
 left.set(xlabel="d / r, the photon's distance over the radius", ylabel="weight w",
          title="filter weights (each integrates to πr²)")
 left.legend()
 right.set(xlabel="x [m] along the floor at z = 0.8 m", ylabel="irradiance E, red [W/m²]",
-          title="at the shadow's edge the cone and Gaussian blur less")
+          title="at the shadow's edge the cone and Gaussian blur a little less")
 right.legend()
 plt.tight_layout()
 plt.show()
+print("root mean squared error over the stretch shown: "
+      + ", ".join(f"{kind} {error:.4f}" for kind, error in edge_error.items()) + " W/m²")
 
 # %% [markdown]
 # ## 4. The leak at a corner, and the normal test
@@ -218,9 +238,10 @@ plt.show()
 # the query point's, $n_p \cdot n \ge$ `normal_cos` (0.9 by default); `normal_cos=-1`
 # turns it off.
 #
-# With the test, the estimate right at the corner is a little low instead: part of the
-# disc $\pi r^2$ lies beyond the floor, where no wall photon can be: an edge bias, which
-# the slides do not mention.
+# With the test, the estimate right at the corner is about half the exact value instead
+# (the ratio is printed below the plots): half of the disc $\pi r^2$ lies below the floor,
+# where no wall photon can be. This is the edge bias of any straight edge (lesson 8
+# measures it), which the slides do not mention.
 
 # %%
 y_corner = np.linspace(-0.999, -0.5, 120)
@@ -259,6 +280,61 @@ right.set(xlabel="y [m] up the red wall (the floor is at y = -1)",
 right.legend()
 plt.tight_layout()
 plt.show()
+print(f"at the corner (y = {y_corner[0]:.3f} m) with the normal test: {with_test[0, 0]:.3f} "
+      f"W/m², exact {exact_wall[0]:.3f} W/m², a ratio of {with_test[0, 0] / exact_wall[0]:.2f}")
+
+# %% [markdown]
+# ## 5. All four at once
+#
+# Beyond the slides: the line through the shadow (section 2) and the wall near the corner
+# (section 4) once more, for the values of four controls: $k$; `max_radius`, where the
+# sphere stops even if it holds fewer than $k$ photons; the filter; and `normal_cos`, the
+# least $n_p \cdot n$ of a photon that counts ($-1$: no test). Where the notebook runs in
+# Jupyter with the `lessons` extra installed (`pip install -e '.[lessons]'`), each is a
+# slider or a row of buttons and the plots follow them (`photonmap.teach.widgets`);
+# elsewhere the figure below is the one they start with: the settings the renderer looks
+# the global map up with (`RenderSettings`, printed below).
+
+# %%
+renderer = RenderSettings.for_scene(cornell).resolved(cornell)
+print(f"the renderer's global map: k = {renderer.k}, max_radius = {renderer.max_radius:g} m, "
+      f"filter {renderer.filter}, normal_cos = {gather.DEFAULT_NORMAL_COS}")
+
+
+def draw_estimates(fig, k, max_radius, filter, normal_cos):
+    """The floor line through the shadow and the red wall near the corner, estimated
+    with these settings, beside the exact irradiance."""
+    floor_axes, wall_axes = fig.subplots(1, 2)
+    on_floor, _ = gather.irradiance_estimate(photon_map, line.position, normals, k=k,
+                                             max_radius=max_radius, filter=filter,
+                                             normal_cos=normal_cos)
+    on_wall, _ = gather.irradiance_estimate(photon_map, wall.position, wall_normals, k=k,
+                                            max_radius=max_radius, filter=filter,
+                                            normal_cos=normal_cos)
+    floor_axes.plot(x, on_floor[:, 0], color="tab:blue", lw=1, label="photon estimate")
+    floor_axes.plot(x, exact_line, "k", lw=2, label="exact (shadow rays)")
+    floor_axes.set(xlabel="x [m] along the floor at z = 0.8 m",
+                   ylabel="irradiance E, red [W/m²]", ylim=(0, 1.0),
+                   title="through the small box's shadow (section 2)")
+    floor_axes.legend(loc="upper right")
+    wall_axes.plot(y_corner, on_wall[:, 0], color="tab:blue", lw=1, label="photon estimate")
+    wall_axes.plot(y_corner, exact_wall, "k", lw=2, label="exact (shadow rays)")
+    wall_axes.set(xlabel="y [m] up the red wall (the floor is at y = -1)",
+                  ylim=(0, 0.45), title="the red wall near the floor (section 4)")
+    wall_axes.legend(loc="lower right")
+    fig.suptitle(f"k = {k}, max_radius = {max_radius:g} m, {filter} filter, "
+                 f"normal_cos = {normal_cos:g}")
+    fig.tight_layout()
+
+
+radii = sorted({0.02, 0.05, 0.1, 0.5, 1.0, renderer.max_radius})
+widgets.sliders(draw_estimates, {
+    "k": widgets.Control("k", (5, 10, 20, 50, 100, 200, 500, 1000, 2000), renderer.k),
+    "max_radius": widgets.Control("max_radius [m]", tuple(radii), renderer.max_radius),
+    "filter": widgets.Control("filter", gather.FILTERS, renderer.filter),
+    "normal_cos": widgets.Control("normal_cos", (-1.0, 0.0, 0.5, 0.9, 0.99),
+                                  gather.DEFAULT_NORMAL_COS),
+})
 
 # %% [markdown]
 # ## Exercises
