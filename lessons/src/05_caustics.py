@@ -33,7 +33,7 @@ from matplotlib.colors import LogNorm
 
 from photonmap import RenderSettings, emit, gather, load_scene, passes, render, scatter, store
 
-from photonmap.teach import plots
+from photonmap.teach import plots, widgets
 from photonmap import caustics         # the module under study (exercise 1: your own)
 from photonmap.measure.reference import path_trace
 from photonmap.support.trace import RayTracer
@@ -64,6 +64,7 @@ records, stats = scatter.trace_photons(scene, tracer,
                                        emit.emit_photons(scene, 100_000, rng=rng), rng=rng)
 for path, name in scatter.PATH_NAMES.items():
     print(f"{name:>20}: {np.sum(records.path == path):7,} photons")
+print(f"caustic photons: {np.mean(records.path == scatter.CAUSTIC):.1%} of those stored")
 global_caustic = store.PhotonMap.from_records(records, records.path == scatter.CAUSTIC)
 
 # %% [markdown]
@@ -81,9 +82,15 @@ global_caustic = store.PhotonMap.from_records(records, records.path == scatter.C
 #
 # $$\Phi_p = \frac{L_e \cos\theta_y \, A}{\sum_j n_j \, \mathbf{1}[\omega \in \mathrm{cone}_j] / \Omega_j},$$
 #
-# so the expected power is that of uniform emission: aiming wastes no photons and changes
-# nothing in the estimate. Only photons that go on to a diffuse surface after specular
-# bounces are stored (a diffuse bounce ends them).
+# so the expected power sent into any direction is what uniform emission sends there, and
+# the estimate is the same: aiming only spends the photons where caustics can start. Not
+# every aimed photon starts one: a photon can pass through a bounding sphere and miss the
+# object inside it (the cell below counts those that hit). Only photons that go on to a
+# diffuse surface after specular bounces are stored (a diffuse bounce ends them).
+#
+# Right, the caustic map in 3-D. Beyond the slides: where the notebook runs in Jupyter with
+# the `lessons` extra installed (`pip install -e '.[lessons]'`), it turns with the mouse
+# (`photonmap.teach.widgets`); elsewhere it is the still figure of the view it starts from.
 
 # %%
 targets = caustics.specular_targets(scene)
@@ -94,33 +101,35 @@ for target in targets:
 caustic_map, caustic_stats = passes.caustic_pass(
     scene, 200_000, seed=int(rng.integers(1 << 32)), tracer=tracer)
 print(f"{caustic_stats.aimed:,} photons aimed, {caustic_stats.hit:,} reflected or "
-      f"refracted at their first hit, {caustic_stats.stored:,} stored (L S+ D)")
+      f"refracted at their first hit ({caustic_stats.aimed - caustic_stats.hit:,} missed), "
+      f"{caustic_stats.stored:,} stored (L S+ D)")
 
 counts = emit.split_count(caustics.aiming_weights(lamp, targets), 60)
 aimed = caustics.aim_photons(lamp, targets, counts, targets.index(
     next(t for t in targets if t.name == "glass sphere")), 60, rng=rng)
 
-fig = plt.figure(figsize=(13, 5.5))
-ax = plots.scene_axes(fig, 121, "photons aimed at the glass sphere's bounding sphere")
+fig = plt.figure(figsize=(8, 7))
+ax = plots.scene_axes(fig, 111, "photons aimed at the glass sphere's bounding sphere")
 plots.draw_scene(ax, scene)
 plots.draw_arrows(ax, aimed.position, aimed.direction, length=1.9, colour="tab:orange")
-ax = plots.scene_axes(fig, 122, f"the caustic map: {len(caustic_map):,} L S+ D photons")
-plots.dark_background(ax)
-plots.draw_scene(ax, scene, lights=False)
-shown = rng.choice(len(caustic_map), size=min(30_000, len(caustic_map)), replace=False)
-plots.scatter_points(ax, caustic_map.position[shown],
-                     plots.power_colours(caustic_map.power[shown] / lamp.power), size=0.5)
-plt.tight_layout()
 plt.show()
+
+# %%
+shown = rng.choice(len(caustic_map), size=min(30_000, len(caustic_map)), replace=False)
+widgets.photon_cloud(scene, caustic_map.position[shown],
+                     plots.power_colours(caustic_map.power[shown] / lamp.power),
+                     f"the caustic map: {len(caustic_map):,} L S+ D photons "
+                     f"({len(shown):,} shown)", size=0.5)
 
 # %% [markdown]
 # ## 3. The caustic on the floor, and why it has a map of its own
 #
 # Binned on the floor, the caustic photons show the glass sphere's focus: a small patch
-# ten times brighter than the direct light around it, next to where the sphere touches
-# the floor. (The mirror sphere throws a faint, wide reflection of the light everywhere,
-# and a dark disc where it hides the light.) The global map's caustic photons, binned the
-# same way, are some thirty times fewer: the focus shows, the rest is a few stray photons.
+# next to where the sphere touches the floor, many times brighter than the floor's direct
+# light (below the figure: how many times, and how many photons each map has there). (The
+# mirror sphere throws a faint, wide reflection of the light everywhere, and a dark disc
+# where it hides the light.) The global map's caustic photons, binned the same way, are
+# far fewer: the focus shows, the rest is a few stray photons.
 
 # %%
 def floor_irradiance(photon_map, bin_size=0.02):
@@ -145,25 +154,56 @@ for ax, (title, photon_map) in zip(axes, [
 fig.colorbar(image, ax=axes, label="irradiance E, red [W/m²]")
 plt.show()
 
+# The focus: the 2 cm bins of the caustic map's floor above half its brightest
+caustic_floor = floor_irradiance(caustic_map)
+focus = caustic_floor > 0.5 * caustic_floor.max()
+direct_floor = floor_irradiance(
+    store.PhotonMap.from_records(records, records.path == scatter.DIRECT)).mean()
+print(f"the focus, {focus.sum()} bins: caustic irradiance {caustic_floor[focus].mean():.1f} "
+      f"W/m², {caustic_floor[focus].mean() / direct_floor:.0f} times the floor's mean direct "
+      f"irradiance ({direct_floor:.2f} W/m², red)")
+
+
+def photons_in(photon_map, bins):
+    """How many of the map's floor photons fall in the given 2 cm bins (rows z, columns x)."""
+    on_floor = photon_map.position[:, 1] < -0.999
+    count, _, _ = np.histogram2d(photon_map.position[on_floor, 0],
+                                 photon_map.position[on_floor, 2], bins=bins.shape[0],
+                                 range=[[-1, 1], [-1, 1]])
+    return int(count.T[bins].sum())
+
+
+in_caustic_map = photons_in(caustic_map, focus)
+in_global_map = photons_in(global_caustic, focus)
+print(f"photons in the focus: {in_caustic_map:,} in the caustic map, {in_global_map:,} in the "
+      f"global map, {in_caustic_map / in_global_map:.0f} times fewer")
+
 # %% [markdown]
 # Now the radiance estimate of lesson 4 along a line through the focus. The renderer looks
-# the global map up with $k = 100$ photons, which is right for the slowly varying indirect
+# the global map up with $k = 100$ photons (the scene's settings are printed below), which
+# is right for the slowly varying indirect
 # light; from the global map's caustic photons that sphere is centimetres wide at the
 # focus and tens of centimetres beside it, so the focus's edges are smeared far out. With
 # a small $k$ the sphere shrinks, but a handful of photons gives a noisy estimate. The
-# caustic map holds thirty times more photons right there, so $k = 40$ photons fit in a
-# sphere of a few millimetres: sharp, and the noise of 40 photons (Jensen also uses the
+# caustic map holds many times more photons right there (counted above), so $k = 40$
+# photons fit in a sphere of a few millimetres: sharp, and the noise of 40 photons (Jensen
+# also uses the
 # cone filter for caustics). Density is what allows a small radius, and one map cannot
 # serve both lookups: hence two maps.
 
 # %%
+renderer = RenderSettings.for_scene(scene)               # the scene's k and caustic_k
+print(f"the renderer's k: {renderer.k} for the global map, {renderer.caustic_k} for the "
+      "caustic map")
 x = np.linspace(0.15, 0.85, 300)
 line = np.stack([x, np.full_like(x, -1.0), np.full_like(x, 0.34)], axis=1)  # on the floor
 up = np.tile([0.0, 1.0, 0.0], (len(x), 1))
 estimates = [
-    ("global map's caustic photons, k = 100", global_caustic, 100, "box", "tab:blue"),
+    (f"global map's caustic photons, k = {renderer.k}", global_caustic, renderer.k, "box",
+     "tab:blue"),
     ("global map's caustic photons, k = 5", global_caustic, 5, "box", "tab:cyan"),
-    ("caustic map, k = 40 (the renderer's)", caustic_map, 40, "cone", "tab:red"),
+    (f"caustic map, k = {renderer.caustic_k} (the renderer's)", caustic_map,
+     renderer.caustic_k, "cone", "tab:red"),
 ]
 fig, ax = plt.subplots(figsize=(11, 4.5))
 binned = floor_irradiance(caustic_map, bin_size=0.01)
@@ -189,10 +229,11 @@ plt.show()
 # (lesson 6 shows each term). Here is its caustic term alone, the whole photon-mapped
 # image, and the reference path tracer's image (`photonmap.measure.reference`, unbiased), each at a
 # small setting. The path tracer finds a caustic only when a diffuse bounce happens to
-# send a path through the glass to the small light: in the same few seconds its caustic is
-# a scatter of bright speckles, where the caustic map's is already smooth.
+# send a path through the glass to the small light: in a time of the same order (both
+# times are printed above the figure) its caustic is a scatter of bright speckles, where
+# the caustic map's is already smooth.
 
-# %%
+# %% tags=["timing"]
 settings = RenderSettings.for_scene(scene, photons=50_000,
                                     caustic_photons=100_000, spp=4, gather_rays=0,
                                     width=128, height=128, workers=2,
@@ -202,12 +243,15 @@ result = render(scene, settings)
 photon_seconds = time.perf_counter() - start
 reference = path_trace(scene, 16, width=128, height=128, workers=2,
                        seed=int(rng.integers(1 << 16)))
+print(f"photon mapping: {photon_seconds:.1f} s; path tracer, {reference.spp} spp: "
+      f"{reference.seconds:.1f} s")
 
+# %%
 fig, axes = plt.subplots(2, 3, figsize=(13, 9))
 crop = np.s_[80:122, 60:124]                       # rows, columns around the glass sphere
 panels = [("caustic term alone (x4)", 4 * result.components["caustics"]),
-          (f"photon mapping: {photon_seconds:.0f} s", result.image),
-          (f"path tracer, {reference.spp} spp: {reference.seconds:.0f} s", reference.image)]
+          ("photon mapping", result.image),
+          (f"path tracer, {reference.spp} spp", reference.image)]
 for column, (title, image) in enumerate(panels):
     plots.show_image(axes[0, column], image, title)
     plots.show_image(axes[1, column], image[crop], "below the glass sphere")
