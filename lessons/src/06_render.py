@@ -18,8 +18,12 @@
 # $$L = \underbrace{L_e}_{\text{emitted}}
 #     + \underbrace{\textstyle\sum_l L_{\mathrm{direct}}}_{\text{shadow rays}}
 #     + \underbrace{w_r L_{\mathrm{reflected}} + w_t L_{\mathrm{refracted}}}_{\text{specular: the ray tracer}}
-#     + \underbrace{\tfrac{\rho_d}{\pi} \textstyle\sum_p \Delta\Phi_p / (\pi r^2)}_{\text{caustics: the caustic map}}
+#     + \underbrace{\tfrac{\rho_d}{\pi} \textstyle\sum_p w_p \Delta\Phi_p / (\pi r^2)}_{\text{caustics: the caustic map}}
 #     + \underbrace{L_{\mathrm{indirect}}}_{\text{the global map}} .$$
+#
+# The caustic map is looked up with the cone filter: $w_p$ is a photon's cone weight
+# (lesson 4, section 3), and $r$ the distance to the $k$-th nearest caustic photon (the
+# plan printed in section 1 gives $k$).
 #
 # In this notebook you will learn
 #
@@ -30,7 +34,7 @@
 
 # %%
 # %matplotlib inline
-from pathlib import Path
+import importlib.resources
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -134,7 +138,8 @@ plt.show()
 
 # %%
 cornell = load_scene("cornell")
-mitsuba = np.load(Path("..") / "tests" / "data" / "cornell-256.npy").astype(np.float64)
+reference_file = importlib.resources.files("photonmap.data") / "cornell-256.npy"  # tests/data
+mitsuba = np.load(reference_file).astype(np.float64)
 mitsuba = mitsuba.reshape(128, 2, 128, 2, 3).mean(axis=(1, 3))   # box filter to 128 x 128
 
 variants = [("the global map alone", dict(mode="photons", gather_rays=0)),
@@ -144,12 +149,16 @@ renders = {}
 for title, options in variants:                           # a loop over three renders
     renders[title] = render(cornell, settings_for(cornell, photons=20_000, spp=8, **options))
 
+# %% tags=["timing"]
+for title, result in renders.items():
+    print(f"{title}: {sum(result.timings.values()):.1f} s")
+
+# %%
 fig, axes = plt.subplots(1, 4, figsize=(16, 4.6))
 plots.show_image(axes[0], mitsuba, "Mitsuba 3, 8192 spp (reference)")
 for ax, (title, result) in zip(axes[1:], renders.items()):
-    seconds = sum(result.timings.values())
-    plots.show_image(ax, result.image, f"{title}\nrelative MSE {relative_mse(result.image, mitsuba):.4f}, "
-                                       f"{seconds:.1f} s")
+    plots.show_image(ax, result.image,
+                     f"{title}\nrelative MSE {relative_mse(result.image, mitsuba):.4f}")
 plt.tight_layout()
 plt.show()
 
@@ -158,7 +167,10 @@ plt.show()
 # low-frequency noise is seen as blotches, an error that more samples per pixel never
 # remove. Final gathering averages 16 look-ups spread over the room for every point: the
 # blotches turn into fine-grained noise, which more gather rays or more samples per pixel
-# do remove, at the price of 16 rays and look-ups per point.
+# reduce, at the price of 16 rays and look-ups per point. What they do not reduce is the
+# error of the texels themselves: each texel's irradiance is an estimate from the photons
+# that landed on it, and every gather ray reads the same texels; only more photons make
+# them better.
 
 # %%
 fig, axes = plt.subplots(1, 2, figsize=(10, 5))
