@@ -64,20 +64,21 @@ print(f"scene defaults: {cornell.render}\nfor the lesson: {lesson_cornell.render
 # methods, whose steps are whole renders, three for the others):
 #
 # - **photons**: the global map looked at directly (lesson 6, `mode="photons"`), at
-#   31,250 × 2^i photons;
+#   31,250 × 4^i photons;
 # - **jensen**: Jensen's render (shadow rays for direct light, the global map for the
 #   indirect light; final gathering is left out here to keep the lesson fast), at
-#   31,250 × 2^i photons;
+#   31,250 × 4^i photons;
 # - **ppm**: stochastic progressive photon mapping (`photonmap.measure.progressive`): pass after
 #   pass of 20,000 photons, each pixel's radius shrinking as
 #   $r_{i+1}^2 = r_i^2 \, (n_i + \alpha m_i)/(n_i + m_i)$ with $\alpha = 2/3$;
 # - **path**: the reference path tracer (`photonmap.measure.reference`), at 2^i samples per pixel.
 
-# %%
+# %% tags=["timing"]
 settings = comparison.ConvergeSettings(methods=("photons", "jensen", "ppm", "path"),
                                        seconds=3.0, seeds=2, width=64, height=64,
                                        workers=2, ppm_photons=20_000)
-# The photon-count methods take bigger steps (each doubles a whole render): 5 s for them
+# The photon-count methods take bigger steps (each a whole render, with 4x the photons):
+# 5 s for them
 photon_methods = replace(settings, methods=("photons", "jensen"), seconds=5.0)
 progressive_methods = replace(settings, methods=("ppm", "path"))
 measurements = []
@@ -89,10 +90,11 @@ for part in (photon_methods, progressive_methods):       # two runs of the compa
 #
 # The relative MSE against the seconds of one run, both on log scales. An unbiased method
 # whose effort grows linearly with time has a variance that falls as $1/t$: a straight line
-# of slope $-1$ (dotted). A biased method's line bends and flattens when its bias, which no
-# amount of averaging removes, is all that is left.
+# of slope $-1$ (dotted). A method with a part of its error that more time does not reduce
+# (a bias, or, with a fixed $k$, the noise of $k$ photons) has a line that bends and
+# flattens when that part is all that is left.
 
-# %%
+# %% tags=["timing"]
 rows = {method: [row for row in measurements if row.method == method]
         for method in settings.methods}
 colours = dict(zip(settings.methods, ("tab:orange", "tab:red", "tab:green", "tab:blue")))
@@ -121,8 +123,9 @@ plt.show()
 #   the noise of two seeds and of the reference.
 # - A photon map read with a fixed $k$ (**photons**, and the indirect part of **jensen**)
 #   has the noise of $k$ photons whatever their number: its variance stays flat as the
-#   photons double, while its bias falls as the sphere shrinks ($r^2 \propto k/N$, lesson
-#   4). Jensen's render keeps the map one bounce away, so both are smaller.
+#   photons quadruple, while its bias falls as the sphere shrinks ($r^2 \propto k/N$,
+#   lesson 4). Jensen's render takes the direct light from shadow rays and only the
+#   indirect light from the map, so both are smaller.
 # - **Progressive photon mapping** shrinks its radius pass by pass and adds up every
 #   pass's photons: its variance falls as the passes add up and its bias as the radius
 #   shrinks, so the method is consistent. The bias falls slowly, though: with
@@ -132,7 +135,7 @@ plt.show()
 #   noise and any difference between the scene the reference was rendered from and ours
 #   (`docs/error-vs-time.md` has both for the full image).
 
-# %%
+# %% tags=["timing"]
 fig, axes = plt.subplots(1, len(rows), figsize=(15, 3.8), sharex=True, sharey=True)
 longest = max(row.seconds for row in measurements)
 for ax, (method, method_rows) in zip(axes, rows.items()):
@@ -157,10 +160,12 @@ print(f"the least error here: {best.method} at {best.setting}, relative MSE "
       f"{best.relative_mse:.4f} in {best.seconds:.1f} s")
 
 # %% [markdown]
-# (These are times on a machine shared with other work, at tiny settings; the slopes and
-# the shape of each curve matter more than where the curves cross. At full size and with
-# longer budgets the photon methods' advantage over the path tracer grows: their cost per
-# photon does not depend on the number of pixels.)
+# (These are times of the machine that last ran this notebook, shared with other work, at
+# tiny settings; the slopes and the shape of each curve matter more than where the curves
+# cross. A photon's cost does not depend on the number of pixels, which favours the photon
+# methods at full size; but with a longer budget the methods of fixed $k$ level off at the
+# noise of their $k$ photons, while the path tracer's error keeps falling as $1/t$: given
+# time enough, it catches up with them. Exercise 1 asks when.)
 #
 # ## Exercises
 #
@@ -173,8 +178,8 @@ print(f"the least error here: {best.method} at {best.setting}, relative MSE "
 #    which must still pass after any change you make to the renderer.
 # 2. Set $\alpha = 1$ (`fixed-radius` in `converge`): the radius no longer shrinks. Does
 #    its bias still fall? Why is $\alpha < 1$ needed for consistency?
-# 3. The photon methods double their photons at every step. Why does the directly viewed
-#    map's error fall more slowly than $1/t$, even when its variance dominates?
+# 3. The photon methods take 4 times the photons at every step. Why does the directly
+#    viewed map's error fall more slowly than $1/t$, even when its variance dominates?
 # 4. With three seeds instead of two, which of the two estimates (bias² or variance)
 #    becomes more trustworthy, and why does the bias estimate subtract variance/S?
 #
