@@ -6,10 +6,14 @@
 # > *"Based on the diffuse reflectance, specular reflectance and transparency of the
 # > surface, compute probabilities p_d, p_s and p_t where (p_d + p_s + p_t) ≤ 1."*
 #
-# At $p_d = 0.999$ a photon bounces a thousand times; at $p_d + p_s + p_t > 1$ a scene
-# cannot be rendered at all. Russian roulette (beyond the slides: the survivor's power is
-# scaled by $\rho / p$) keeps the estimate unbiased while the number of photons, not their
-# power, goes down.
+# At $p_d = 0.999$ a photon bounces a thousand times on average. A surface whose
+# reflectances add up to more than 1 in some channel, $\rho_d + \rho_s + \rho_t > 1$,
+# would create energy: such a scene is refused before any photon is traced (section 5).
+# From reflectances that pass, Jensen's probabilities for RGB power can still add up to
+# more than 1 where their maxima fall in different channels; the code then scales the
+# three down together, so that $p_d + p_s + p_t \le 1$ always holds. Russian roulette
+# (beyond the slides: the survivor's power is scaled by $\rho / p$) keeps the estimate
+# unbiased while the number of photons, not their power, goes down.
 #
 # A photon mapper meets extreme cases all the time: light that bounces a thousand times
 # in a white room, glass at grazing angles, scenes a thousand times smaller or larger than
@@ -25,7 +29,7 @@
 # 4. how the density estimate behaves at an **edge** and behind a **thin wall**;
 # 5. how the program refuses a **broken scene** before tracing a single photon.
 #
-# Every count is small, so the whole notebook runs in a few seconds.
+# Every count is small, so that the whole notebook runs quickly.
 
 # %%
 # %matplotlib inline
@@ -88,7 +92,8 @@ for rho, cap in [(0.9, 1000), (0.99, 5000), (0.999, 256)]:
 
 # %% [markdown]
 # The histogram of hits per photon shows the geometric law, and why high albedo is
-# *stiff*: the mean is $1/(1-\rho)$, but so is the standard deviation, so a few photons
+# *stiff*: the mean is $1/(1-\rho)$ and the standard deviation $\sqrt{\rho}/(1-\rho)$,
+# nearly as large (the legend gives both, measured and from the law), so a few photons
 # make very long paths. The bounce cap is a cut through this tail.
 
 # %%
@@ -101,20 +106,24 @@ for rho, colour in [(0.9, "tab:blue"), (0.99, "tab:orange")]:
     # each photon's hits: the records come sorted by photon, a new photon at bounces == 0
     hits = np.diff(np.append(np.flatnonzero(records.bounces == 0), len(records)))
     bins = np.unique(np.round(np.geomspace(1, 3000, 40))) - 0.5    # whole numbers of hits
-    ax.hist(hits, bins=bins, histtype="step", color=colour,
-            density=True, label=f"rho = {rho}: mean {hits.mean():.0f} hits")
+    ax.hist(hits, bins=bins, histtype="step", color=colour, density=True,
+            label=f"rho = {rho}: mean {hits.mean():.1f} ({1 / (1 - rho):.1f}), "
+                  f"s.d. {hits.std():.1f} ({np.sqrt(rho) / (1 - rho):.1f})")
     k = np.geomspace(1, 2000, 200)
     ax.plot(k, rho ** (k - 1) * (1 - rho), color=colour, ls=":", alpha=0.8)
 ax.set_ylim(1e-6, 1)
 ax.set(xscale="log", yscale="log", xlabel="hits per photon K", ylabel="density",
        title="hits per photon in the furnace (dotted: the geometric law)")
-ax.legend()
+ax.legend(title="measured (the law's)", fontsize="small")
 plt.show()
 
 # %% [markdown]
 # The renderer, inside the furnace at ρ = 0.9: shadow rays give the direct part
-# $\rho I / (\pi R^2)$, the map's photons with one bounce or more the rest. Every pixel
-# should hold the closed form.
+# $\rho I / (\pi R^2)$, exactly (a point light needs one shadow ray), and the map's
+# photons with one bounce or more the rest, with the noise of $k = 100$ photons: about
+# $1/\sqrt{k}$ of it (lesson 4). So every pixel is an estimate of the closed form, and the
+# image's mean lies much closer to it than single pixels do (below: both, and how far the
+# pixels' part from the map scatters).
 
 # %%
 scene = furnace(0.9)
@@ -124,6 +133,10 @@ exact = furnace_radiance(0.9, 1.0, 1.0)
 print(f"image mean {result.image[..., 0].mean():.4f} against the closed form {exact:.4f} "
       f"W/(m^2 sr); pixels from {result.image[..., 0].min():.4f} to "
       f"{result.image[..., 0].max():.4f}")
+direct_part = 0.9 * 1.0 / (np.pi * 1.0**2)              # rho I / (pi R^2)
+from_map = result.image[..., 0] - direct_part
+print(f"the part from the map: its pixels scatter by {from_map.std() / (exact - direct_part):.1%} "
+      f"of it (1/sqrt(k) = {1 / np.sqrt(100):.0%})")
 
 # %% [markdown]
 # ## 2. Index of refraction and total internal reflection
@@ -131,7 +144,8 @@ print(f"image mean {result.image[..., 0].mean():.4f} against the closed form {ex
 # `optics.fresnel_dielectric(cos_i, eta)` gives the reflected fraction $F$ of unpolarised
 # light, with $\eta = n_t / n_i$ seen from the side the light comes from. At normal
 # incidence $F = ((\eta - 1)/(\eta + 1))^2$: nothing at $\eta = 1$ (the glass vanishes),
-# 2% for water, 36% at $\eta = 4$. Leaving the denser medium ($\eta < 1$), $F = 1$ past the
+# little for water, much more at $\eta = 4$ (printed below the plots). Leaving the denser
+# medium ($\eta < 1$), $F = 1$ past the
 # critical angle $\sin\theta_c = \eta$: **total internal reflection**. At grazing
 # incidence ($\cos\theta = 0$) $F = 1$ from either side.
 
@@ -152,6 +166,9 @@ enter.legend()
 leave.legend(fontsize=8)
 plt.tight_layout()
 plt.show()
+normal_incidence = optics.fresnel_dielectric(np.ones(3), np.array([1.0, 1.33, 4.0]))
+print("F at normal incidence: " + ", ".join(
+    f"n = {n}: {f:.1%}" for n, f in zip((1.0, 1.33, 4.0), normal_incidence)))
 
 # %% [markdown]
 # Exactly at the critical angle $\sin^2\theta_t = 1$; just past it there is no refracted
@@ -206,7 +223,7 @@ for ax, ior in zip(axes, [1.33, 2.5, 4.0]):
     ax.set_title(f"n = {ior}: mean {image.mean():.3f}", fontsize=10)
     ax.axis("off")
 fig.colorbar(shown, ax=axes, label="radiance (exact: 2)")
-plt.suptitle("a glass ball in the white furnace: only the photon noise remains")
+plt.suptitle("a glass ball in the white furnace: it vanishes, the photon estimate's error remains")
 plt.show()
 
 # %% [markdown]
@@ -314,7 +331,7 @@ good = {"camera": {"position": [0, 0, 3], "look_at": [0, 0, 0], "fov": 40,
         "lights": [{"type": "point", "position": [0, 0, 1], "intensity": 1}]}
 broken = {
     "reflectance above 1": {"materials": {"white": {"diffuse": [0.5, 1.2, 0.5]}}},
-    "p_d + p_s + p_t > 1": {"materials": {"white": {"diffuse": 0.5, "specular": 0.6}}},
+    "rho_d + rho_s > 1": {"materials": {"white": {"diffuse": 0.5, "specular": 0.6}}},
     "NaN in a vertex": {"shapes": [{"type": "rectangle", "material": "white",
                                     "translate": [float("nan"), 0, 0]}]},
     "image of size 0": {"camera": {**good["camera"], "width": 0}},
