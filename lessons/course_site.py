@@ -6,7 +6,8 @@ its prose, its code and what the code printed and drew. A page needs nothing bey
 itself, so the site works offline and from any folder:
 
 - the equations are MathML, converted from the lessons' ``$...$`` and ``$$...$$`` when the
-  page is written (latex2mathml); browsers typeset MathML themselves, so no script loads;
+  page is written (latex2mathml); browsers typeset MathML themselves, so no script loads
+  (in the math font the system has: Latin Modern, STIX Two, Cambria or DejaVu Math);
 - the figures are the notebook's PNGs, inside the page (``data:`` URIs);
 - the code is coloured by Pygments, with its style sheet in the page.
 
@@ -41,6 +42,8 @@ code { font-size: 0.92em; }
 .output pre { margin: 0.4rem 0; padding: 0.4rem 0.6rem; overflow-x: auto;
               border-left: 3px solid #e3e3e3; }
 .output img { max-width: 100%; height: auto; display: block; margin: 0.5rem 0; }
+math { font-family: "Latin Modern Math", "STIX Two Math", "Cambria Math",
+       "DejaVu Math TeX Gyre", math; font-size: 1.05em; }
 math[display="block"] { margin: 0.8rem 0; overflow-x: auto; }
 """
 
