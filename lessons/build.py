@@ -35,6 +35,7 @@ Usage:
 
 import argparse
 import ast
+import importlib.metadata
 import os
 import sys
 from pathlib import Path
@@ -49,6 +50,9 @@ TIMING = "timing"                  # the tag of a cell whose outputs depend on t
 DPI = 72                           # the committed figures' resolution
 CELL_TIMEOUT = 300                 # seconds a cell may take before the run gives up
 STATIC = "PHOTONMAP_STATIC_FIGURES"
+# What draws the figures and computes the numbers: recorded in each notebook, so that a
+# test that finds other outputs can say which of them is not the one that made them
+BUILT_WITH = ("matplotlib", "numpy", "scipy", "embreex")
 
 
 def read_cells(text):
@@ -138,10 +142,16 @@ def execute(notebook):
                          f"{{'bbox_inches': 'tight', 'dpi': {DPI}}}"])
     client.execute(env={**os.environ, STATIC: "1"})
     notebook.metadata["language_info"] = LANGUAGE        # not the kernel's Python version
+    notebook.metadata["photonmap"] = {"built_with": versions()}
     for cell in notebook.cells:
         if cell.cell_type == "code":
             cell.outputs = merge_streams(cell.outputs)
     return notebook
+
+
+def versions():
+    """{package: version} of the packages of BUILT_WITH, as installed here."""
+    return {name: importlib.metadata.version(name) for name in BUILT_WITH}
 
 
 def merge_streams(outputs):

@@ -43,10 +43,14 @@ SECONDS_ALL = 240.0          # all notebooks together, 2 cores
 MEGABYTES_EACH = 1.5         # a committed notebook, its figures included
 # Two figures are the same image when they have the same size and at most a ten-thousandth
 # of their pixels differ by more than 32 levels (of 255) in a channel. Two runs of a lesson
-# on one machine give the same figures bit for bit (every pixel of every figure outside
-# the timing cells); the allowance is for the anti-aliasing of another matplotlib, which
-# moves a few edge pixels. A figure drawn from other numbers, or with another word in its
-# title, differs in more (one character of a title is about 1.2e-4 of a lesson's figure).
+# with the same packages give the same figures bit for bit (measured: every pixel of every
+# figure outside the timing cells); one changed character of a title is about 1.2e-4 of
+# a figure, and other random numbers change far more. Another matplotlib draws the same
+# figure otherwise (3.9.4 against 3.11.2: bounding boxes 1-2 pixels apart, and 3-8% of the
+# pixels more than 32 levels apart at the best alignment), more than some real changes do,
+# so no tolerance could tell the two apart: the test extra pins the matplotlib that drew
+# the committed figures, and a notebook records the versions it was built with
+# (build.BUILT_WITH), which a failure names where they are not the ones installed.
 LEVELS = 32
 DIFFERENT_PIXELS = 1e-4
 seconds_taken = {}
@@ -146,6 +150,8 @@ def test_notebook_is_committed_as_run(path):
     assert counts == list(range(1, len(counts) + 1)), (
         f"{path.name}: not run top to bottom (run python lessons/build.py {path.stem})")
     assert figures(notebook) >= 2, f"{path.name} is committed with {figures(notebook)} figures"
+    assert set(notebook.metadata.get("photonmap", {}).get("built_with", {})) == set(
+        build.BUILT_WITH), f"{path.name} does not record what it was built with"
     assert path.stat().st_size < MEGABYTES_EACH * 1e6, (
         f"{path.name}: {path.stat().st_size / 1e6:.1f} MB")
     errors = [output for cell in notebook.cells if cell.cell_type == "code"
@@ -174,8 +180,12 @@ def test_notebook_runs_and_shows_what_is_committed(path):
     seconds_taken[path.stem] = seconds
     assert figures(fresh) >= 2, f"{path.name} shows {figures(fresh)} figures"
     stale = differences(committed, fresh)
+    built_with = committed.metadata.get("photonmap", {}).get("built_with", {})
+    installed = build.versions()
+    other = [f"built with {name} {version}, this is {installed.get(name)}"
+             for name, version in built_with.items() if installed.get(name) != version]
     assert not stale, (f"{path.name} shows what the code no longer does (run python "
-                       f"lessons/build.py {path.stem}):\n" + "\n".join(stale))
+                       f"lessons/build.py {path.stem}):\n" + "\n".join(stale + other))
     assert seconds < SECONDS_EACH, f"{path.name} took {seconds:.0f} s"
 
 
