@@ -12,8 +12,8 @@ A source is a Python file in the "percent" format that Jupytext and VS Code read
 
 A ``# %% [markdown]`` line starts a prose cell (its lines lose their leading ``# ``); a
 ``# %%`` line starts a code cell, in which a magic is written commented out, as Jupytext
-does (``# %matplotlib inline``). ``# %% tags=["timing"]`` starts a code cell whose
-outputs depend on the machine's speed (times, and figures drawn from them).
+does (``# %matplotlib inline``). ``# %% tags=["measured"]`` starts a code cell whose
+outputs measure the machine that runs it (times, memory, and figures drawn from them).
 
 Each notebook is run top to bottom in a fresh kernel from the lessons/ folder, as a student
 runs it, and written with its outputs, so that the repository's web page shows its
@@ -46,7 +46,7 @@ LESSONS = Path(__file__).resolve().parent
 SOURCES = LESSONS / "src"
 KERNEL = {"display_name": "Python 3", "language": "python", "name": "python3"}
 LANGUAGE = {"name": "python"}
-TIMING = "timing"                  # the tag of a cell whose outputs depend on the clock
+MEASURED = "measured"              # the tag of a cell whose outputs measure the machine
 DPI = 72                           # the committed figures' resolution
 CELL_TIMEOUT = 300                 # seconds a cell may take before the run gives up
 STATIC = "PHOTONMAP_STATIC_FIGURES"
@@ -94,7 +94,7 @@ def read_cells(text):
 
 
 def read_tags(line):
-    """The tags of a ``# %% tags=["timing"]`` line ([] for a plain ``# %%``)."""
+    """The tags of a ``# %% tags=["measured"]`` line ([] for a plain ``# %%``)."""
     rest = line[len("# %%"):].strip()
     if not rest:
         return []

@@ -12,8 +12,9 @@ Checked for each:
   counts, as ``build.py`` runs it), no cell raises, it shows at least two figures, and it
   shows what is committed: each cell's printed text exactly, each figure the same image
   (``same_image`` says how close), so a figure that the current code no longer draws
-  fails. A cell tagged ``timing`` prints and draws times, which no two runs share: its
-  outputs are compared in kind only (the same outputs, the same number of figures);
+  fails. A cell tagged ``measured`` prints and draws what it measures of the machine
+  (times, memory), which no two runs share: its outputs are compared in kind only (the
+  same outputs, the same number of figures);
 - it runs in well under a minute (here: under 60 s of wall time, on a shared 2-core
   machine), and all of them together in under 4 minutes;
 - its last cell, the exercises, names the test a student should make pass.
@@ -44,7 +45,7 @@ MEGABYTES_EACH = 1.5         # a committed notebook, its figures included
 # Two figures are the same image when they have the same size and at most a ten-thousandth
 # of their pixels differ by more than 32 levels (of 255) in a channel. Two runs of a lesson
 # with the same packages give the same figures bit for bit (measured: every pixel of every
-# figure outside the timing cells); one changed character of a title is about 1.2e-4 of
+# figure outside the measured cells); one changed character of a title is about 1.2e-4 of
 # a figure, and other random numbers change far more. Another matplotlib draws the same
 # figure otherwise (3.9.4 against 3.11.2: bounding boxes 1-2 pixels apart, and 3-8% of the
 # pixels more than 32 levels apart at the best alignment), more than some real changes do,
@@ -112,7 +113,7 @@ def differences(committed, fresh):
     code = [(a, b) for a, b in zip(committed.cells, fresh.cells) if a.cell_type == "code"]
     for number, (old, new) in enumerate(code, start=1):
         where = f"code cell {number} ({old.get('id')})"
-        if build.TIMING in old.metadata.get("tags", []):
+        if build.MEASURED in old.metadata.get("tags", []):
             if kinds(old.outputs) != kinds(new.outputs):
                 found.append(f"{where}: other outputs ({kinds(old.outputs)} committed, "
                              f"{kinds(new.outputs)} now)")
@@ -229,9 +230,10 @@ def test_merged_streams_are_one_output_per_run_of_text():
     assert [output.get("text") for output in merged] == ["ab\n", None, "c"]
 
 
-def test_a_timing_cell_is_tagged_in_its_source():
-    text = "# %%\nx = 1\n\n# %% tags=[\"timing\"]\nprint(x)\n"
-    assert build.read_cells(text) == [("code", "x = 1", []), ("code", "print(x)", ["timing"])]
+def test_a_measured_cell_is_tagged_in_its_source():
+    text = "# %%\nx = 1\n\n# %% tags=[\"measured\"]\nprint(x)\n"
+    assert build.read_cells(text) == [("code", "x = 1", []),
+                                      ("code", "print(x)", ["measured"])]
 
 
 # The course site

@@ -113,7 +113,7 @@ plt.show()
 # for the kd-tree's splitting plane, because his tree is the photon array itself, sorted.
 # A naive map of float64 records beside a cKDTree costs far more.
 
-# %%
+# %% tags=["measured"]
 n = len(photon_map)
 tree = photon_map.tree
 node_bytes = tree_node_bytes(photon_map.position)     # measured in a fresh process
@@ -130,10 +130,6 @@ naive = [("position", 24), ("power", 24), ("direction", 24), ("normal", 24), ("f
 arrays, tree_arrays = photon_map.bytes_per_photon()
 print(f"bytes_per_photon() = (arrays, tree points and index) = ({arrays:.1f}, "
       f"{tree_arrays:.1f}); the tree's nodes, measured: {node_bytes:.1f}")
-decoded = store.decode_unit(store.encode_unit(records.direction)).astype(np.float64)
-cosine = np.clip(np.einsum("ij,ij->i", decoded, records.direction), -1.0, 1.0)
-print(f"largest angle between a photon's direction and its 3-byte code: "
-      f"{np.degrees(np.arccos(cosine)).max():.2f} degrees")
 
 kinds = {"position": "tab:blue", "power": "tab:orange", "direction": "tab:green",
          "normal": "tab:purple", "tree": "tab:gray", "flags": "tab:brown"}
@@ -155,6 +151,12 @@ ax.legend(ncol=6, loc="upper center", bbox_to_anchor=(0.5, -0.25), frameon=False
 plt.tight_layout()
 plt.show()
 
+# %%
+decoded = store.decode_unit(store.encode_unit(records.direction)).astype(np.float64)
+cosine = np.clip(np.einsum("ij,ij->i", decoded, records.direction), -1.0, 1.0)
+print(f"largest angle between a photon's direction and its 3-byte code: "
+      f"{np.degrees(np.arccos(cosine)).max():.2f} degrees")
+
 # %% [markdown]
 # ## 4. Why a kd-tree: look-up time against brute force
 #
@@ -164,7 +166,7 @@ plt.show()
 # $O(k + \log N)$. We time both for growing $N$ (subsets of the map above), $k = 50$,
 # 128 query points near the surfaces, and check that they find the same photons.
 
-# %% tags=["timing"]
+# %% tags=["measured"]
 k, queries = 50, 128
 query = (photon_map.position[rng.choice(n, queries)]
          + rng.normal(scale=0.01, size=(queries, 3)))      # (queries, 3) near surfaces [m]

@@ -233,7 +233,7 @@ plt.show()
 # times are printed above the figure) its caustic is a scatter of bright speckles, where
 # the caustic map's is already smooth.
 
-# %% tags=["timing"]
+# %% tags=["measured"]
 settings = RenderSettings.for_scene(scene, photons=50_000,
                                     caustic_photons=100_000, spp=4, gather_rays=0,
                                     width=128, height=128, workers=2,

@@ -149,7 +149,7 @@ renders = {}
 for title, options in variants:                           # a loop over three renders
     renders[title] = render(cornell, settings_for(cornell, photons=20_000, spp=8, **options))
 
-# %% tags=["timing"]
+# %% tags=["measured"]
 for title, result in renders.items():
     print(f"{title}: {sum(result.timings.values()):.1f} s")
 
@@ -199,5 +199,5 @@ plt.show()
 #    light under the glass sphere go, and which term would have to carry it?
 #
 # **See also:** `photonmap/render.py`, `photonmap/finalgather.py`,
-# `python -m photonmap render cornell-spheres --mode components`; next lesson:
+# `python -m photonmap render cornell-spheres --components`; next lesson:
 # `07_error_vs_time.ipynb`.

@@ -73,7 +73,7 @@ print(f"scene defaults: {cornell.render}\nfor the lesson: {lesson_cornell.render
 #   $r_{i+1}^2 = r_i^2 \, (n_i + \alpha m_i)/(n_i + m_i)$ with $\alpha = 2/3$;
 # - **path**: the reference path tracer (`photonmap.measure.reference`), at 2^i samples per pixel.
 
-# %% tags=["timing"]
+# %% tags=["measured"]
 settings = comparison.ConvergeSettings(methods=("photons", "jensen", "ppm", "path"),
                                        seconds=3.0, seeds=2, width=64, height=64,
                                        workers=2, ppm_photons=20_000)
@@ -94,7 +94,7 @@ for part in (photon_methods, progressive_methods):       # two runs of the compa
 # (a bias, or, with a fixed $k$, the noise of $k$ photons) has a line that bends and
 # flattens when that part is all that is left.
 
-# %% tags=["timing"]
+# %% tags=["measured"]
 rows = {method: [row for row in measurements if row.method == method]
         for method in settings.methods}
 colours = dict(zip(settings.methods, ("tab:orange", "tab:red", "tab:green", "tab:blue")))
@@ -120,7 +120,10 @@ plt.show()
 # (dashed) against time.
 #
 # - The **path tracer**'s error is variance, falling as $1/t$; its measured bias is only
-#   the noise of two seeds and of the reference.
+#   the noise of two seeds and of the reference. Its seconds include its set-up (starting
+#   its worker processes, each of which imports SciPy's Sobol sampler), which at these tiny
+#   settings is most of its first reading: on a busy machine it gets only a point or two
+#   here (`converge cornell` draws the whole line).
 # - A photon map read with a fixed $k$ (**photons**, and the indirect part of **jensen**)
 #   has the noise of $k$ photons whatever their number: its variance stays flat as the
 #   photons quadruple, while its bias falls as the sphere shrinks ($r^2 \propto k/N$,
@@ -135,7 +138,7 @@ plt.show()
 #   noise and any difference between the scene the reference was rendered from and ours
 #   (`docs/error-vs-time.md` has both for the full image).
 
-# %% tags=["timing"]
+# %% tags=["measured"]
 fig, axes = plt.subplots(1, len(rows), figsize=(15, 3.8), sharex=True, sharey=True)
 longest = max(row.seconds for row in measurements)
 for ax, (method, method_rows) in zip(axes, rows.items()):
