@@ -88,9 +88,10 @@ global_caustic = store.PhotonMap.from_records(records, records.path == scatter.C
 # object inside it (the cell below counts those that hit). Only photons that go on to a
 # diffuse surface after specular bounces are stored (a diffuse bounce ends them).
 #
-# Right, the caustic map in 3-D. Beyond the slides: where the notebook runs in Jupyter with
-# the `lessons` extra installed (`pip install -e '.[lessons]'`), it turns with the mouse
-# (`photonmap.teach.widgets`); elsewhere it is the still figure of the view it starts from.
+# Below: sixty photons aimed at the glass sphere, then the caustic map in 3-D. Beyond the
+# slides: where the notebook runs in Jupyter with the `lessons` extra installed
+# (`pip install -e '.[lessons]'`), the map turns with the mouse (`photonmap.teach.widgets`);
+# elsewhere it is the still figure of the view it starts from.
 
 # %%
 targets = caustics.specular_targets(scene)
