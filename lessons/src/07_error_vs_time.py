@@ -64,14 +64,14 @@ print(f"scene defaults: {cornell.render}\nfor the lesson: {lesson_cornell.render
 # methods, whose steps are whole renders, three for the others):
 #
 # - **photons**: the global map looked at directly (lesson 6, `mode="photons"`), at
-#   31,250 × 4^i photons;
+#   $31{,}250 \times 4^i$ photons;
 # - **jensen**: Jensen's render (shadow rays for direct light, the global map for the
 #   indirect light; final gathering is left out here to keep the lesson fast), at
-#   31,250 × 4^i photons;
+#   $31{,}250 \times 4^i$ photons;
 # - **ppm**: stochastic progressive photon mapping (`photonmap.measure.progressive`): pass after
 #   pass of 20,000 photons, each pixel's radius shrinking as
 #   $r_{i+1}^2 = r_i^2 \, (n_i + \alpha m_i)/(n_i + m_i)$ with $\alpha = 2/3$;
-# - **path**: the reference path tracer (`photonmap.measure.reference`), at 2^i samples per pixel.
+# - **path**: the reference path tracer (`photonmap.measure.reference`), at $2^i$ samples per pixel.
 
 # %% tags=["measured"]
 settings = comparison.ConvergeSettings(methods=("photons", "jensen", "ppm", "path"),
@@ -128,7 +128,8 @@ plt.show()
 #   has the noise of $k$ photons whatever their number: its variance stays flat as the
 #   photons quadruple, while its bias falls as the sphere shrinks ($r^2 \propto k/N$,
 #   lesson 4). Jensen's render takes the direct light from shadow rays and only the
-#   indirect light from the map, so both are smaller.
+#   indirect light from the map, so both are smaller. (On a busy machine the lesson's
+#   budget leaves these methods one step or two; `converge cornell` shows more.)
 # - **Progressive photon mapping** shrinks its radius pass by pass and adds up every
 #   pass's photons: its variance falls as the passes add up and its bias as the radius
 #   shrinks, so the method is consistent. The bias falls slowly, though: with
