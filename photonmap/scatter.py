@@ -3,9 +3,12 @@
 The lecture, step 1B: *"Photons fire through the scene (re-use that raytracer, folks.)
 Where they strike a surface they are either absorbed, reflected or refracted."* And how:
 *"Based on the diffuse reflectance, specular reflectance and transparency of the surface,
-compute probabilities p_d, p_s and p_t where (p_d + p_s + p_t) ≤ 1. ... Where p falls in
-the probability map of the surface determines whether the photon is reflected, refracted
-or absorbed."* The photons are traced by the renderer's own ray tracer. At each hit, with
+compute probabilities p_d, p_s and p_t where (p_d + p_s + p_t) ≤ 1."* Then: *"Choose a
+random value p ∈ [0,1]. Where p falls in the probability map of the surface determines
+whether the photon is reflected, refracted or absorbed."* (The scan is garbled there:
+"Where p falls in the probability map" is the transcription's reconstruction, as
+lessons/LECTURE.md says.) The lecture's p is a uniform random number, called xi here.
+The photons are traced by the renderer's own ray tracer. At each hit, with
 Jensen's probabilities for RGB power (Realistic Image Synthesis Using Photon Mapping,
 eq. 5.9-5.11; the maximum is over the three channels) and a uniform xi in [0, 1),
 
