@@ -1,0 +1,247 @@
+"""The glossy lobe (photonmap/glossy.py): its closed forms, its sampler, its pdf.
+
+- The microfacet distribution and masking hold to the "weak white furnace" (Heitz 2014):
+  int D(m) (n.m) dm = 1 and int D(m) G1(w_o) max(0, w_o.m) dm = n.w_o, by quadrature.
+- The sampler is tested by chi-square against its pdf, as tests/test_sampling.py tests
+  the others: cells over the sphere of directions (and one for those reflected below the
+  surface), their expected counts integrated from ``ggx_pdf``, rejected at significance
+  1e-4; a negative control (normals drawn from D(m)(n.m) instead of the visible ones)
+  is rejected by the same test.
+- The weight a sample carries, G1(w_i), is f cos / pdf, and its mean is the lobe's
+  directional albedo int f_GGX (n.w_i) dw_i, integrated by quadrature from ``evaluate_ggx``.
+"""
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from photonmap import glossy
+from photonmap.support.sampling import normalize
+
+ALPHA = 1e-4
+ROUGHNESSES = (0.05, 0.1, 0.3, 0.7, 1.0)
+
+
+def polar_grid(theta_cells, phi_cells, theta_max=np.pi / 2):
+    """Midpoints of a (theta, phi) grid over a cap of the sphere: directions (k, 3) and
+    each one's solid angle (k,)."""
+    theta = (np.arange(theta_cells) + 0.5) * theta_max / theta_cells
+    phi = (np.arange(phi_cells) + 0.5) * 2 * np.pi / phi_cells
+    t, p = np.meshgrid(theta, phi, indexing="ij")
+    direction = np.stack([np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)],
+                         axis=-1).reshape(-1, 3)
+    solid_angle = (np.sin(t) * (theta_max / theta_cells) * (2 * np.pi / phi_cells)).ravel()
+    return direction, solid_angle
+
+
+def outgoing_at(cos_o):
+    return np.array([np.sqrt(1 - cos_o**2), 0.0, cos_o])
+
+
+@pytest.mark.parametrize("alpha", ROUGHNESSES)
+def test_microfacet_area_projects_onto_the_surface(alpha):
+    # int D(m) (n.m) dm = 1 over the hemisphere; the midpoint rule in theta, which holds
+    # the peak of width ~alpha, to 1e-6
+    theta = (np.arange(400_000) + 0.5) * (np.pi / 2) / 400_000
+    integrand = glossy.ggx_distribution(np.cos(theta), alpha) * np.cos(theta) * np.sin(theta)
+    assert np.sum(integrand) * (np.pi / 2) / 400_000 * 2 * np.pi == pytest.approx(1, abs=1e-6)
+
+
+@pytest.mark.parametrize("alpha", ROUGHNESSES)
+@pytest.mark.parametrize("cos_o", [1.0, 0.8, 0.3, 0.05])
+def test_weak_white_furnace(alpha, cos_o):
+    # int D(m) G1(w_o) max(0, w_o.m) dm = n.w_o: the microfacets w_o sees project onto the
+    # surface as w_o sees it (Heitz 2014, eq. 18); quadrature good to 1e-5 of it
+    m, solid_angle = polar_grid(3000, 400)
+    w_o = outgoing_at(cos_o)
+    integrand = (glossy.ggx_distribution(m[:, 2], alpha) * glossy.smith_g1(cos_o, alpha)
+                 * np.maximum(m @ w_o, 0.0))
+    assert np.sum(integrand * solid_angle) == pytest.approx(cos_o, rel=1e-5)
+
+
+def test_masking_is_walter_et_als_form():
+    # G1 = 2 / (1 + sqrt(1 + alpha^2 tan^2 theta)) (Walter et al. 2007, eq. 34), written
+    # without the tangent; and f_GGX = D G1 G1 / (4 cos cos), written without the cosines
+    rng = np.random.default_rng(1)
+    cos_i, cos_o, cos_h = rng.uniform(0.01, 1.0, (3, 1000))
+    alpha = rng.uniform(0.01, 1.0, 1000)
+    tan2 = lambda c: (1 - c * c) / (c * c)                      # noqa: E731
+    walter = lambda c: 2 / (1 + np.sqrt(1 + alpha**2 * tan2(c)))  # noqa: E731
+    np.testing.assert_allclose(glossy.smith_g1(cos_i, alpha), walter(cos_i), rtol=1e-12)
+    textbook = (glossy.ggx_distribution(cos_h, alpha) * walter(cos_i) * walter(cos_o)
+                / (4 * cos_i * cos_o))
+    np.testing.assert_allclose(glossy.evaluate_ggx(cos_i, cos_o, cos_h, alpha), textbook,
+                               rtol=1e-12)
+
+
+def test_lobe_is_reciprocal_and_zero_below():
+    rng = np.random.default_rng(2)
+    normal = np.tile([0.0, 0.0, 1.0], (1000, 1))
+    a = normalize(rng.normal(size=(1000, 3)))
+    b = normalize(rng.normal(size=(1000, 3)))
+    f_ab, _ = glossy.glossy_reflectance(a, b, normal, 0.3)
+    f_ba, _ = glossy.glossy_reflectance(b, a, normal, 0.3)
+    np.testing.assert_allclose(f_ab, f_ba, rtol=1e-12)
+    below = (a[:, 2] <= 0) | (b[:, 2] <= 0)
+    assert np.all(f_ab[below] == 0) and np.all(f_ab[~below] > 0)
+
+
+def test_shininess_to_roughness():
+    np.testing.assert_allclose(glossy.roughness_from_shininess([0, 10, 200, 1e6]),
+                               [1.0, np.sqrt(2 / 12), np.sqrt(2 / 202), np.sqrt(2 / 1000002)])
+
+
+# The sampler against its pdf
+
+def sphere_cells(direction, theta_cells, phi_cells):
+    """Cell labels on a (theta, phi) grid of the upper hemisphere; the label
+    theta_cells * phi_cells for directions on or below the horizon."""
+    theta = np.arccos(np.clip(direction[:, 2], -1, 1))
+    phi = np.mod(np.arctan2(direction[:, 1], direction[:, 0]), 2 * np.pi)
+    it = np.minimum((theta / (np.pi / 2) * theta_cells).astype(int), theta_cells - 1)
+    ip = np.minimum((phi / (2 * np.pi) * phi_cells).astype(int), phi_cells - 1)
+    return np.where(direction[:, 2] > 0, it * phi_cells + ip, theta_cells * phi_cells)
+
+
+def expected_cell_probability(w_o, alpha, theta_cells, phi_cells, sub=24):
+    """Each cell's probability under ggx_pdf (sub x sub midpoints a cell), and the rest
+    (the directions below the surface) as the last cell's."""
+    direction, solid_angle = polar_grid(theta_cells * sub, phi_cells * sub)
+    pdf = glossy.ggx_pdf(np.full(len(direction), w_o[2]),
+                         glossy.half_vector_cosine(np.tile(w_o, (len(direction), 1)),
+                                                   direction,
+                                                   np.tile([0.0, 0.0, 1.0],
+                                                           (len(direction), 1))), alpha)
+    cells = sphere_cells(direction, theta_cells, phi_cells)
+    probability = np.bincount(cells, pdf * solid_angle, minlength=theta_cells * phi_cells + 1)
+    probability[-1] = 1.0 - probability[:-1].sum()
+    return probability
+
+
+def chi_square_p(observed, probability, least=5.0):
+    """p-value of the counts against the cell probabilities, cells expecting fewer than
+    ``least`` pooled into one (as Mitsuba's chi2 tests do)."""
+    expected = probability * observed.sum()
+    small = expected < least
+    observed = np.append(observed[~small], observed[small].sum())
+    expected = np.append(expected[~small], expected[small].sum())
+    if expected[-1] == 0:
+        observed, expected = observed[:-1], expected[:-1]
+    expected *= observed.sum() / expected.sum()
+    return stats.chisquare(observed, expected).pvalue
+
+
+N = 400_000
+
+
+@pytest.mark.parametrize("alpha,cos_o", [(0.1, 0.9), (0.3, 0.7), (0.3, 0.1), (0.7, 0.5),
+                                         (1.0, 0.95)])
+def test_sampler_is_distributed_as_its_pdf(alpha, cos_o):
+    rng = np.random.default_rng(int(alpha * 100 + cos_o * 10))
+    w_o = outgoing_at(cos_o)
+    w_i = glossy.sample_ggx(np.tile(w_o, (N, 1)), alpha, rng.random((N, 2)))
+    assert np.allclose(np.linalg.norm(w_i, axis=1), 1.0, atol=1e-12)
+    theta_cells, phi_cells = (40, 40) if alpha < 0.2 else (16, 32)
+    counts = np.bincount(sphere_cells(w_i, theta_cells, phi_cells),
+                         minlength=theta_cells * phi_cells + 1)
+    probability = expected_cell_probability(w_o, alpha, theta_cells, phi_cells)
+    assert chi_square_p(counts, probability) > ALPHA
+
+
+def test_chi_square_rejects_normals_that_are_not_the_visible_ones():
+    # Negative control: normals drawn from D(m)(n.m) (every microfacet, not the visible
+    # ones) and reflected about: a valid sampler of another pdf, rejected against ggx_pdf
+    rng = np.random.default_rng(9)
+    alpha, cos_o = 0.3, 0.3
+    u = rng.random((N, 2))
+    tan2 = alpha**2 * u[:, 0] / (1 - u[:, 0])                 # inverse CDF of D(m)(n.m)
+    cos_m = 1 / np.sqrt(1 + tan2)
+    sin_m = np.sqrt(1 - cos_m**2)
+    phi = 2 * np.pi * u[:, 1]
+    m = np.stack([sin_m * np.cos(phi), sin_m * np.sin(phi), cos_m], axis=1)
+    w_o = np.tile(outgoing_at(cos_o), (N, 1))
+    w_i = 2 * np.sum(w_o * m, axis=1)[:, None] * m - w_o
+    counts = np.bincount(sphere_cells(w_i, 16, 32), minlength=16 * 32 + 1)
+    assert chi_square_p(counts, expected_cell_probability(w_o[0], alpha, 16, 32)) < ALPHA
+
+
+@pytest.mark.parametrize("alpha", [0.1, 0.3, 1.0])
+def test_pdf_integrates_to_one_over_the_sphere(alpha):
+    # Every visible normal reflects w_o somewhere: over the whole sphere p(w_i) sums to 1
+    # (quadrature about the mirror direction, where the peak is)
+    w_o = outgoing_at(0.6)
+    local, solid_angle = polar_grid(4000, 256, theta_max=np.pi)
+    mirror = np.array([-w_o[0], 0.0, w_o[2]])
+    tangent = normalize(np.cross(mirror, [0.0, 1.0, 0.0])[None])[0]
+    frame = np.stack([tangent, np.cross(mirror, tangent), mirror])
+    w_i = local @ frame
+    n = np.tile([0.0, 0.0, 1.0], (len(w_i), 1))
+    pdf = glossy.ggx_pdf(np.full(len(w_i), w_o[2]),
+                         glossy.half_vector_cosine(np.tile(w_o, (len(w_i), 1)), w_i, n), alpha)
+    assert np.sum(pdf * solid_angle) == pytest.approx(1.0, abs=2e-5)
+
+
+# What a sample weighs: G1(w_i) = f cos / pdf, and on average the directional albedo
+
+def directional_albedo(cos_o, alpha):
+    """int f_GGX (n.w_i) dw_i over the hemisphere, by the midpoint rule in (theta, phi)
+    on a grid about the mirror direction's pole (fine enough for alpha >= 0.1)."""
+    w_i, solid_angle = polar_grid(3000, 600)
+    w_o = outgoing_at(cos_o)
+    f, _ = glossy.glossy_reflectance(np.tile(w_o, (len(w_i), 1)), w_i,
+                                     np.tile([0.0, 0.0, 1.0], (len(w_i), 1)), alpha)
+    return np.sum(f * w_i[:, 2] * solid_angle)
+
+
+@pytest.mark.parametrize("alpha,cos_o", [(0.1, 0.9), (0.3, 0.5), (0.7, 0.2), (1.0, 1.0)])
+def test_mean_weight_is_the_directional_albedo(alpha, cos_o):
+    rng = np.random.default_rng(4)
+    arriving = -np.tile(outgoing_at(cos_o), (N, 1))
+    normal = np.tile([0.0, 0.0, 1.0], (N, 1))
+    _, weight, _ = glossy.glossy_bounce(arriving, normal, normal, np.full(N, alpha),
+                                        rng.random((N, 2)))
+    assert np.all((weight >= 0) & (weight <= 1))
+    albedo = directional_albedo(cos_o, alpha)
+    assert 0 < albedo <= 1
+    assert weight.mean() == pytest.approx(albedo, abs=5 * weight.std() / np.sqrt(N) + 1e-4)
+
+
+def test_bounce_weight_is_f_cos_over_pdf():
+    rng = np.random.default_rng(5)
+    n = 10_000
+    normal = normalize(rng.normal(size=(n, 3)))
+    outgoing = normalize(rng.normal(size=(n, 3)))
+    outgoing *= np.sign(np.sum(outgoing * normal, axis=1))[:, None]
+    alpha = rng.uniform(0.05, 1.0, n)
+    leaving, weight, pdf = glossy.glossy_bounce(-outgoing, normal, normal, alpha,
+                                                rng.random((n, 2)))
+    f, pdf_again = glossy.glossy_reflectance(outgoing, leaving, normal, alpha)
+    cos_i = np.sum(leaving * normal, axis=1)
+    above = cos_i > 0
+    np.testing.assert_allclose(pdf, pdf_again, rtol=1e-9)
+    np.testing.assert_allclose(weight[above], f[above] * cos_i[above] / pdf[above],
+                               rtol=1e-8)
+    assert np.all(weight[~above] == 0)
+
+
+def test_bounce_never_leaves_below_the_facet():
+    # A smooth normal leaning 30 degrees off the facet's: directions the lobe sends below
+    # the facet weigh nothing (the path ends: the light is lost, not created)
+    rng = np.random.default_rng(6)
+    n = 20_000
+    geometric = np.tile([0.0, 0.0, 1.0], (n, 1))
+    shading = np.tile([np.sin(0.5), 0.0, np.cos(0.5)], (n, 1))
+    arriving = normalize(np.tile([1.0, 0.0, -0.3], (n, 1)))
+    leaving, weight, _ = glossy.glossy_bounce(arriving, shading, geometric, np.full(n, 0.5),
+                                              rng.random((n, 2)))
+    below = leaving[:, 2] <= 0
+    assert below.any() and np.all(weight[below] == 0)
+
+
+def test_mis_weights_of_one_direction_add_up_to_one():
+    rng = np.random.default_rng(7)
+    a, b = rng.exponential(size=(2, 1000))
+    b[:10] = 0.0
+    np.testing.assert_allclose(glossy.mis_weight(a, b) + glossy.mis_weight(b, a), 1.0)
+    assert np.all(glossy.mis_weight(a[:10], b[:10]) == 1.0)
+    assert glossy.mis_weight(np.zeros(1), np.zeros(1))[0] == 0.0
