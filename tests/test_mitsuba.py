@@ -15,11 +15,12 @@ from photonmap.measure import mitsuba
 from photonmap.scene import Material
 
 
-def material(diffuse=0.0, specular=0.0, transmission=0.0, emission=0.0, ior=1.5):
+def material(diffuse=0.0, specular=0.0, transmission=0.0, emission=0.0, ior=1.5,
+             glossy=0.0, roughness=1.0):
     def colour(value):
         return np.broadcast_to(np.asarray(value, dtype=np.float64), (3,)).copy()
     return Material("test", colour(diffuse), colour(specular), colour(transmission),
-                    float(ior), colour(emission))
+                    float(ior), colour(emission), colour(glossy), float(roughness))
 
 
 def reflectance_by_kind(bsdf, weight=1.0):
@@ -29,10 +30,16 @@ def reflectance_by_kind(bsdf, weight=1.0):
     if kind == "blendbsdf":
         first = reflectance_by_kind(bsdf["bsdf_0"], weight * (1.0 - bsdf["weight"]))
         second = reflectance_by_kind(bsdf["bsdf_1"], weight * bsdf["weight"])
-        return {key: first.get(key, 0.0) + second.get(key, 0.0)
+        both = {key: first.get(key, 0.0) + second.get(key, 0.0)
                 for key in set(first) | set(second)}
+        both.update({"alpha": part["alpha"] for part in (first, second) if "alpha" in part})
+        return both
     if kind == "twosided":
         leaf = bsdf["bsdf"]
+        if leaf["type"] == "roughconductor":       # GGX, Fresnel reflectance 1
+            assert (leaf["distribution"], leaf["material"]) == ("ggx", "none")
+            return {"glossy": weight * np.array(leaf["specular_reflectance"]["value"]),
+                    "alpha": leaf["alpha"]}
         assert leaf["type"] == "diffuse"
         return {"diffuse": weight * np.array(leaf["reflectance"]["value"])}
     if kind == "conductor":
@@ -69,6 +76,8 @@ def test_meshes_hold_the_scenes_triangles_and_normals(name):
     dict(diffuse=0.3, specular=0.6),
     dict(diffuse=[0.6, 0.3, 0.15], specular=[0.2, 0.1, 0.05]),
     dict(diffuse=[0.2, 0.1, 0.3], specular=[0.1, 0.05, 0.15], transmission=[0.4, 0.2, 0.6]),
+    dict(glossy=[0.725, 0.71, 0.68], roughness=0.0995),
+    dict(diffuse=[0.5, 0.4, 0.3], glossy=[0.4, 0.32, 0.24], roughness=0.15),
 ])
 def test_bsdf_reflects_what_the_material_reflects(parts):
     # The blend weights times the parts' reflectances give back rho_d, rho_s, rho_t to
@@ -76,9 +85,10 @@ def test_bsdf_reflects_what_the_material_reflects(parts):
     chosen = material(**parts)
     found = reflectance_by_kind(mitsuba.bsdf_dict(chosen))
     for kind, expected in (("diffuse", chosen.diffuse), ("mirror", chosen.specular),
-                           ("dielectric", chosen.transmission)):
+                           ("dielectric", chosen.transmission), ("glossy", chosen.glossy)):
         np.testing.assert_allclose(found.get(kind, np.zeros(3)), expected, rtol=1e-12,
                                    atol=1e-15)
+    assert found.get("alpha", chosen.roughness) == chosen.roughness
     dielectric = [b for b in walk(mitsuba.bsdf_dict(chosen)) if b["type"] == "dielectric"]
     for bsdf in dielectric:
         assert (bsdf["int_ior"], bsdf["ext_ior"]) == (chosen.ior, 1.0)
@@ -105,6 +115,7 @@ def test_black_material_and_emitters():
 @pytest.mark.parametrize("parts", [
     dict(diffuse=[0.5, 0.4, 0.3], specular=[0.3, 0.3, 0.5]),
     dict(diffuse=[1.0, 0.0, 0.0], transmission=[0.0, 1.0, 0.0]),
+    dict(diffuse=[0.5, 0.4, 0.3], glossy=[0.2, 0.2, 0.2], roughness=0.3),
 ])
 def test_parts_of_different_colours_are_refused(parts):
     # Mitsuba's blendbsdf gets such a mixture wrong (the module's docstring): refused, with

@@ -144,6 +144,8 @@ def test_render_takes_a_bare_obj(tmp_path, capsys):
 @pytest.mark.parametrize("mtl, reason", [
     (MTL.replace("Ks 0.85 0.85 0.85", "Ks 0.95 0.95 0.95"), "exceeds 1"),
     (MTL.replace("Ni 1.33", "Ni glassy"), "not a number"),
+    (MTL.replace("illum 2", "illum 2\nNs -5"), "Ns must lie between 0 and 1999998"),
+    (MTL.replace("illum 2", "illum 2\nNs shiny"), "Ns is not a number"),
 ])
 def test_bad_materials_are_refused_naming_the_file_and_material(tmp_path, mtl, reason):
     obj = write_obj(tmp_path / "things.obj", mtl=mtl)
@@ -232,7 +234,8 @@ def test_mtl_keys_as_written():
     read = {name: mtl_material("scene.toml", "shapes[0]", name, table)
             for name, table in keys.items()}
     expected = {   # name: (diffuse, specular, transmission, ior, emission, kind)
-        "matte": ([0.5, 0.4, 0.3], 0, 0, 1.5, 0, "diffuse"),
+        "matte": ([0.5, 0.4, 0.3], 0, 0, 1.5, 0,
+                  "diffuse + glossy (GGX alpha 0.1961 from Ns 50)"),
         "mirror": (0.1, [0.8, 0.7, 0.6], 0, 1.5, 0, "diffuse + mirror"),
         "fresnel_mirror": (0, 0.9, 0, 1.5, 0, "mirror"),
         "clear_glass": (0, 0, [0.9, 1, 0.8], 1.33, 0, "glass"),
@@ -248,9 +251,41 @@ def test_mtl_keys_as_written():
                           (material.emission, emission)):
             assert np.allclose(got, np.broadcast_to(want, 3), rtol=0, atol=1e-15), name
         assert material.ior == ior and read_kind == kind
-    assert read["matte"][2] == ["Ks (a highlight with illum 2)", "Ka", "Ns", "map_Kd"]
+    # Ks with illum 2 and Ns: a GGX lobe of reflectance Ks, alpha = sqrt(2 / (Ns + 2))
+    matte = read["matte"][0]
+    assert np.array_equal(matte.glossy, [0.2] * 3)
+    assert matte.roughness == pytest.approx(np.sqrt(2 / 52), rel=1e-15)
+    assert not any(read[name][0].glossy.any() for name in expected if name != "matte")
+    assert read["matte"][2] == ["Ka", "map_Kd"]
     assert read["tr_glass"][2] == ["bump"]
     assert not any(read[name][2] for name in ("mirror", "clear_glass", "lamp"))
+
+
+def test_glossy_kd_and_ks_over_one_are_scaled_to_one_and_said(tmp_path):
+    # Kd + Ks = (1.3, 1.2, 1.1), (0.9 in blue once Kd is 0.4 there): each channel over 1
+    # is scaled to sum to 1, the others are kept; the plan's line says where
+    mtl = MTL.replace("Ks 0.5 0.5 0.5\nillum 2", "Ks 0.5 0.5 0.5\nNs 98\nillum 2")
+    obj = write_obj(tmp_path / "things.obj", mtl=mtl.replace("Kd 0.8 0.7 0.6",
+                                                             "Kd 0.8 0.7 0.4"))
+    scene = scene_from_dict(toml_with(obj), path=tmp_path / "scene.toml")
+    white = {m.name: m for m in scene.materials}["things/white"]
+    np.testing.assert_allclose(white.diffuse, [0.8 / 1.3, 0.7 / 1.2, 0.4], rtol=1e-15)
+    np.testing.assert_allclose(white.glossy, [0.5 / 1.3, 0.5 / 1.2, 0.5], rtol=1e-15)
+    assert np.all(white.diffuse + white.glossy <= 1 + 1e-15)
+    assert white.roughness == pytest.approx(np.sqrt(2 / 100))
+    assert ("things/white: 2 triangles, diffuse + glossy (GGX alpha 0.1414 from Ns 98 in "
+            "things.mtl; Kd + Ks = 1.3 1.2 0.9 exceeds 1 in red, green: both scaled down to "
+            "sum to 1 there)") in "\n".join(scene.notes)
+    # without Ns, or with another illum, Ks stays a highlight left out
+    for change, said in (("Ns 98\n", "Ks (a highlight with illum 2 but no Ns)"),
+                         ("illum 2", "Ks (a highlight with illum 1)")):
+        obj = write_obj(tmp_path / "things.obj", mtl=mtl.replace(
+            change, "" if change.startswith("Ns") else "illum 1"))
+        scene = scene_from_dict(toml_with(obj), path=tmp_path / "scene.toml")
+        white = {m.name: m for m in scene.materials}["things/white"]
+        assert not white.glossy.any() and np.array_equal(white.diffuse, [0.8, 0.7, 0.6])
+        assert f"things/white: 2 triangles, diffuse (left out: {said}" in "\n".join(
+            scene.notes)
 
 
 def test_crlf_line_ends_read_as_lf(tmp_path):
@@ -366,8 +401,10 @@ def test_the_plan_says_what_was_read(tmp_path, capsys):
     printed = capsys.readouterr().out
     for expected in ("read: shapes[0] (things): things.obj: 10 triangles from 5 faces in 1 "
                      "group(s) (default); corner normals: 30 vn",
-                     "read: shapes[0] (things): things/white: 2 triangles, diffuse (left "
-                     "out: Ks (a highlight with illum 2), Ns, map_Kd)",
+                     "read: shapes[0] (things): things/white: 2 triangles, diffuse + "
+                     "glossy (GGX alpha 0.2182 from Ns 40 in things.mtl; Kd + Ks = 1.3 1.2 "
+                     "1.1 exceeds 1 in red, green, blue: both scaled down to sum to 1 there) "
+                     "(left out: map_Kd)",
                      "things/chrome: 2 triangles, diffuse + mirror",
                      "things/glass: 2 triangles, glass (left out: Ks (glass reflects as "
                      "Fresnel says))",

@@ -139,6 +139,16 @@ intensity = 1
     (("diffuse = 0.5", "diffuse = [0.5, 1.2, 0.5]"), "materials.white.diffuse", "[0, 1]"),
     (("diffuse = 0.5", "diffuse = -0.1"), "materials.white.diffuse", "[0, 1]"),
     (("diffuse = 0.5", "diffuse = 0.6\nspecular = 0.5"), "materials.white", "exceeds 1"),
+    (("diffuse = 0.5", "diffuse = 0.6\nglossy = 0.5\nroughness = 0.2"), "materials.white",
+     "diffuse + specular + transmission + glossy exceeds 1"),
+    (("diffuse = 0.5", "diffuse = 0.5\nglossy = 0.3"), "materials.white.roughness",
+     "missing"),
+    (("diffuse = 0.5", "glossy = 0.5\nroughness = 0"), "materials.white.roughness",
+     "between 0.001 and 1.0"),
+    (("diffuse = 0.5", "glossy = 0.5\nroughness = 1.5"), "materials.white.roughness",
+     "between 0.001 and 1.0"),
+    (("diffuse = 0.5", "glossy = 0.5\nroughness = 0.1\nspecular = 0.2"),
+     "materials.white.glossy", "a diffuse part only"),
     (('type = "rectangle"', 'type = "mesh"\nfile = "missing.obj"'), "shapes[0].file",
      "not found"),
     (('material = "white"', 'material = "black"'), "shapes[0].material", "unknown material"),
@@ -160,6 +170,19 @@ def test_bad_scene_files_name_the_file_the_entry_and_the_reason(tmp_path, change
 
 def test_the_good_file_loads(tmp_path):
     assert len(load_scene(write(tmp_path, GOOD)).triangles) == 2
+
+
+def test_a_glossy_material_is_read_and_said(tmp_path):
+    # glossy is rho_g, roughness GGX's alpha itself (photonmap/glossy.py); the plan says it
+    scene = load_scene(write(tmp_path, GOOD.replace(
+        "diffuse = 0.5", "diffuse = 0.5\nglossy = [0.3, 0.2, 0.1]\nroughness = 0.25")))
+    white = scene.materials[0]
+    assert np.array_equal(white.glossy, [0.3, 0.2, 0.1]) and white.roughness == 0.25
+    assert np.array_equal(scene.glossy, [[0.3, 0.2, 0.1]])
+    assert scene.notes == ("materials.white: glossy lobe, GGX alpha 0.25 (roughness), "
+                           "reflectance 0.3 0.2 0.1 (glossy)",)
+    plain = load_scene(write(tmp_path, GOOD))
+    assert not plain.materials[0].glossy.any() and plain.notes == ()
 
 
 def test_an_unknown_scene_name_lists_the_known_ones():

@@ -17,7 +17,10 @@ The conversion, term by term:
   ``material = "none"``: Fresnel reflectance 1) scaled by ``rho_s``; ``rho_t`` a smooth
   ``dielectric`` of index ``ior`` against 1 whose reflection and refraction are both scaled
   by ``rho_t`` (photonmap's glass: Fresnel splits them, ``rho_t`` weighs both; Mitsuba,
-  like photonmap, gives refracted radiance its 1/eta^2). A material with several of these
+  like photonmap, gives refracted radiance its 1/eta^2); ``rho_g`` a GGX
+  ``roughconductor`` of ``alpha`` = the material's roughness with ``material = "none"``
+  (Fresnel reflectance 1, :mod:`photonmap.glossy`) scaled by ``rho_g``, made two-sided as
+  photonmap's glossy lobe is. A material with several of these
   is their sum, a ``blendbsdf`` of the parts, each part's weight the share w_x of its
   largest channel and its reflectance rho_x / w_x, so that sum_x w_x f_x = f. Only parts
   of one colour (rho_x proportional to each other) are converted: in a white furnace
@@ -67,7 +70,7 @@ def rgb(value):
 def bsdf_dict(material):
     """The Mitsuba BSDF of a photonmap :class:`~photonmap.scene.Material` (plain dict).
 
-    The parts (diffuse, mirror, dielectric) that are not black are blended with weights
+    The parts (diffuse, mirror, dielectric, glossy) that are not black are blended with weights
     w_x = max(rho_x) / sum_y max(rho_y), each part's reflectance divided by its weight.
     A material that reflects nothing is a black diffuse surface. ValueError if the parts
     differ in colour (see the module's docstring).
@@ -75,7 +78,8 @@ def bsdf_dict(material):
     parts = []                                   # (weight, reflectance, dict maker)
     for reflectance, make in ((material.diffuse, diffuse_part),
                               (material.specular, mirror_part),
-                              (material.transmission, dielectric_part)):
+                              (material.transmission, dielectric_part),
+                              (material.glossy, glossy_part)):
         if np.max(reflectance) > 0.0:
             parts.append((float(np.max(reflectance)), reflectance, make))
     if not parts:
@@ -84,8 +88,8 @@ def bsdf_dict(material):
     weights = [weight / total for weight, _, _ in parts]
     colours = [np.asarray(reflectance) / weight for weight, reflectance, _ in parts]
     if any(not np.allclose(colour, colours[0], rtol=1e-9, atol=1e-12) for colour in colours):
-        raise ValueError(f"material {material.name!r}: its diffuse, mirror and glass parts "
-                         "differ in colour, which Mitsuba's blendbsdf renders wrongly "
+        raise ValueError(f"material {material.name!r}: its diffuse, mirror, glass and "
+                         "glossy parts differ in colour, which Mitsuba's blendbsdf renders wrongly "
                          "(photonmap/measure/mitsuba.py)")
     # A blend of the first parts is blended with the next, its weight the next's share
     bsdf = None
@@ -113,6 +117,13 @@ def dielectric_part(reflectance, material):
     return {"type": "dielectric", "int_ior": float(material.ior), "ext_ior": 1.0,
             "specular_reflectance": rgb(reflectance),
             "specular_transmittance": rgb(reflectance)}
+
+
+def glossy_part(reflectance, material):
+    return {"type": "twosided", "bsdf": {"type": "roughconductor", "distribution": "ggx",
+                                         "alpha": float(material.roughness),
+                                         "material": "none",
+                                         "specular_reflectance": rgb(reflectance)}}
 
 
 def emitter_dict(material):

@@ -8,11 +8,13 @@ import math
 
 import numpy as np
 
+from ..glossy import MAX_ROUGHNESS, MIN_ROUGHNESS
 from ..support.camera import Camera
 from .model import Material, PointLight, SceneError
 
 
-MATERIAL_KEYS = {"diffuse", "specular", "transmission", "ior", "emission"}
+MATERIAL_KEYS = {"diffuse", "specular", "transmission", "ior", "emission", "glossy",
+                 "roughness"}
 
 
 SHAPE_KEYS = {"name", "type", "material", "translate", "rotate", "scale", "matrix",
@@ -124,18 +126,26 @@ def read_materials(path, table, allow_empty=False):
 
 
 def read_material(path, entry, name, table):
-    """One material; reflectances in [0, 1] and p_d + p_s + p_t <= 1 per channel."""
+    """One material; reflectances in [0, 1] and p_d + p_s + p_t + p_g <= 1 per channel.
+
+    ``glossy`` (rho_g, a GGX lobe: :mod:`photonmap.glossy`) needs ``roughness``, GGX's
+    alpha in [0.001, 1], and goes with a diffuse part only (not with specular or
+    transmission: a surface has its diffuse part and at most one other lobe).
+    """
     check_keys(path, entry, table, MATERIAL_KEYS)
     colours = {}
-    for key in ("diffuse", "specular", "transmission"):
+    for key in ("diffuse", "specular", "transmission", "glossy"):
         colour = read_vector(path, f"{entry}.{key}", table.get(key, 0.0), broadcast=True)
         if np.any(colour < 0) or np.any(colour > 1):
             raise SceneError(path, f"{entry}.{key}",
                              f"reflectance must lie in [0, 1], not {table[key]!r}")
         colours[key] = colour
     total = colours["diffuse"] + colours["specular"] + colours["transmission"]
+    roughness = read_glossy(path, entry, table, colours)
+    total = total + colours["glossy"]
     if np.any(total > 1 + 1e-9):
-        raise SceneError(path, entry, "diffuse + specular + transmission exceeds 1 "
+        parts = " + glossy" if np.any(colours["glossy"] > 0) else ""
+        raise SceneError(path, entry, f"diffuse + specular + transmission{parts} exceeds 1 "
                                       f"({np.round(total, 6).tolist()}): it would create energy")
     ior = read_number(path, f"{entry}.ior", table.get("ior", 1.5), 1e-3, 100.0)
     emission = read_vector(path, f"{entry}.emission", table.get("emission", 0.0),
@@ -143,7 +153,23 @@ def read_material(path, entry, name, table):
     if np.any(emission < 0):
         raise SceneError(path, f"{entry}.emission", "radiance must not be negative")
     return Material(name, colours["diffuse"], colours["specular"], colours["transmission"],
-                    float(ior), emission)
+                    float(ior), emission, colours["glossy"], roughness)
+
+
+def read_glossy(path, entry, table, colours):
+    """The glossy lobe's roughness (GGX's alpha), checked with its reflectance: the
+    ``roughness`` given, or 1.0 (unused) where a material has no glossy lobe."""
+    roughness = float(read_number(path, f"{entry}.roughness", table.get("roughness", 1.0),
+                                  MIN_ROUGHNESS, MAX_ROUGHNESS))
+    if not np.any(colours["glossy"] > 0):
+        return roughness
+    if np.any(colours["specular"] > 0) or np.any(colours["transmission"] > 0):
+        raise SceneError(path, f"{entry}.glossy", "a glossy lobe goes with a diffuse part "
+                                                  "only, not with specular or transmission")
+    if "roughness" not in table:
+        raise SceneError(path, f"{entry}.roughness", "missing: a glossy material needs its "
+                                                     "roughness (GGX's alpha)")
+    return roughness
 
 
 def read_point_light(path, entry, table):

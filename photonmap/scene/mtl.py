@@ -1,18 +1,20 @@
 """Wavefront MTL materials: what each material of an OBJ file is, in photonmap's terms.
 
 ``newmtl name`` starts a material; of its keys, ``Kd``, ``Ks``, ``Ke``, ``Ni``, ``d``,
-``Tr``, ``Tf`` and ``illum`` are read (:func:`mtl_material` says how). Every other key
-(``Ka``, ``Ns``, the texture maps ``map_*``, ``bump``, ...) is left out, and the note on
-each material says which.
+``Tr``, ``Tf`` and ``illum`` are read, and ``Ns`` where ``Ks`` is a glossy highlight
+(:func:`mtl_material` says how). Every other key (``Ka``, the texture maps ``map_*``,
+``bump``, ...) is left out, and the note on each material says which.
 """
 
 import numpy as np
 
+from ..glossy import MIN_ROUGHNESS, roughness_from_shininess
 from .checks import read_material
 from .model import SceneError
 from .obj import NO_MATERIAL, read_statements
 
-MTL_KEYS = ("kd", "ks", "ke", "ni", "d", "tr", "tf", "illum")       # what is read
+MTL_KEYS = ("kd", "ks", "ke", "ni", "d", "tr", "tf", "illum")       # what is read (and Ns
+                                                                    # with a glossy Ks)
 DEFAULT_DIFFUSE = 0.8          # Kd of a material the files do not define
 
 
@@ -40,21 +42,27 @@ def mtl_numbers(keys, key, default):
     return values * 3 if len(values) == 1 and len(default) == 3 else values[:len(default)]
 
 
-def mtl_material(path, entry, name, keys):
+def mtl_material(path, entry, name, keys, source=None):
     """A :class:`Material` from one MTL material's keys, and the words saying how.
 
     - ``Kd`` diffuse reflectance (0.8 if not given); ``Ke`` emitted radiance;
-    - ``Ks`` with ``illum`` 3 or 5: a mirror of reflectance Ks (with any other illum, Ks
-      is a highlight, which photon mapping leaves out);
+    - ``Ks`` with ``illum`` 3 or 5: a mirror of reflectance Ks;
+    - ``Ks`` with ``illum`` 2 (or no illum) and ``Ns``: a glossy lobe of reflectance Ks,
+      GGX of alpha = sqrt(2 / (Ns + 2)) (:mod:`photonmap.glossy`); where Kd + Ks exceeds
+      1 in a channel, both are scaled down to sum to 1 there, and the kind says so (with
+      any other illum, or without Ns, Ks is left out);
     - glass where ``illum`` is 4, 6 or 7, or ``d`` < 1, or ``Tr`` > 0: a dielectric of
       index ``Ni`` (1.5 if not given) whose transmission is ``Tf`` (1 if not given)
       times the transparency (``1 - d``, else ``Tr``, else 1), the diffuse part Kd times
       what is left.
 
+    ``source`` is the MTL file's name, for the words on a glossy lobe.
+
     Returns
     -------
-    (Material, kind, left_out): kind is "diffuse", "mirror", "glass" or a mixture joined
-    by " + ", with "emitter" where Ke > 0; left_out lists the keys not read.
+    (Material, kind, left_out): kind is "diffuse", "mirror", "glass", "glossy" or a
+    mixture joined by " + ", with "emitter" where Ke > 0, and a glossy lobe's alpha and
+    Ns (and any scaling) after it; left_out lists the keys not read.
     """
     written = keys
     keys = {key.lower(): value for key, value in keys.items()}
@@ -70,6 +78,7 @@ def mtl_material(path, entry, name, keys):
         raise SceneError(path, entry, f"material {name}: a key is not a number "
                                       f"({error})") from None
     table = {"diffuse": kd, "emission": ke, "ior": ni}
+    glossy_note = ""
     left_out = [key for key in written if key.lower() not in MTL_KEYS]
     if illum in (4, 6, 7) or d < 1.0 or tr > 0.0:
         transparency = 1.0 - d if d < 1.0 else (tr if tr > 0.0 else 1.0)
@@ -79,14 +88,47 @@ def mtl_material(path, entry, name, keys):
             left_out.insert(0, "Ks (glass reflects as Fresnel says)")
     elif illum in (3, 5):
         table["specular"] = ks
+    elif illum == 2 and any(k > 0 for k in ks) and "ns" in keys:
+        glossy_note = mtl_glossy(path, entry, name, keys, table, ks, left_out, source)
     elif any(k > 0 for k in ks):
-        left_out.insert(0, f"Ks (a highlight with illum {illum})")
+        without = " but no Ns" if illum == 2 else ""
+        left_out.insert(0, f"Ks (a highlight with illum {illum}{without})")
     material = read_material(path, f"{entry} (MTL material {name})", name, table)
     parts = [kind for kind, colour in (("diffuse", material.diffuse),
                                        ("mirror", material.specular),
-                                       ("glass", material.transmission)) if np.any(colour > 0)]
+                                       ("glass", material.transmission),
+                                       ("glossy", material.glossy)) if np.any(colour > 0)]
     parts += ["emitter"] if material.is_emissive else []
-    return material, " + ".join(parts) or "black", left_out
+    kind = " + ".join(parts) or "black"
+    if np.any(material.glossy > 0):
+        kind += f" ({glossy_note})"
+    return material, kind, left_out
+
+
+def mtl_glossy(path, entry, name, keys, table, ks, left_out, source):
+    """Ks and Ns as a glossy lobe in ``table`` (Kd and Ks scaled to sum to at most 1 in
+    each channel); Ns is taken off ``left_out``. Returns the words saying how."""
+    try:
+        shininess = mtl_numbers(keys, "ns", [0.0])[0]
+    except ValueError as error:
+        raise SceneError(path, entry, f"material {name}: Ns is not a number ({error})") from None
+    alpha = float(roughness_from_shininess(max(shininess, 0.0)))
+    if not shininess >= 0.0 or alpha < MIN_ROUGHNESS:
+        raise SceneError(path, entry, f"material {name}: Ns must lie between 0 and "
+                                      f"{2.0 / MIN_ROUGHNESS**2 - 2.0:.0f}, not {shininess}")
+    left_out[:] = [key for key in left_out if key.lower() != "ns"]
+    kd = np.array(table["diffuse"], dtype=np.float64)
+    ks = np.array(ks, dtype=np.float64)
+    total = kd + ks
+    over = total > 1.0
+    scale = np.where(over, 1.0 / np.where(over, total, 1.0), 1.0)
+    table.update(diffuse=list(kd * scale), glossy=list(ks * scale), roughness=alpha)
+    words = f"GGX alpha {alpha:.4g} from Ns {shininess:g}" + (f" in {source}" if source else "")
+    if np.any(over):
+        channels = ", ".join(c for c, o in zip(("red", "green", "blue"), over) if o)
+        words += (f"; Kd + Ks = {' '.join(f'{t:g}' for t in total)} exceeds 1 in {channels}:"
+                  " both scaled down to sum to 1 there")
+    return words
 
 
 def obj_materials(path, entry, obj_file, mesh):
@@ -103,10 +145,13 @@ def obj_materials(path, entry, obj_file, mesh):
     """
     defined = {}
     notes = []
+    source = {}                       # material name: the MTL file that defines it
     for library in mesh.mtllibs:
         mtl_file = obj_file.parent / library
         if mtl_file.exists():
-            defined.update(read_mtl(mtl_file))
+            read = read_mtl(mtl_file)
+            defined.update(read)
+            source.update(dict.fromkeys(read, mtl_file.name))
         else:
             notes.append(f"MTL file {library} not found beside {obj_file.name}")
     if not mesh.mtllibs:
@@ -115,7 +160,8 @@ def obj_materials(path, entry, obj_file, mesh):
     descriptions = []
     for name in mesh.material_names:
         if name in defined:
-            material, kind, left_out = mtl_material(path, entry, name, defined[name])
+            material, kind, left_out = mtl_material(path, entry, name, defined[name],
+                                                    source[name])
             description = kind + (f" (left out: {', '.join(left_out)})" if left_out else "")
         else:
             material = read_material(path, entry, name, {"diffuse": DEFAULT_DIFFUSE})

@@ -85,7 +85,7 @@ def scene_from_dict(data, path="<dict>"):
     material_of = []
     shapes = []
     area_lights = []
-    notes = []
+    notes = [glossy_note(material) for material in materials if np.any(material.glossy > 0)]
     start = 0
     if not isinstance(shape_list, list):
         raise SceneError(path, "shapes", "must be an array of tables ([[shapes]])")
@@ -143,6 +143,13 @@ def shape_parts(path, entry_name, entry, shape_name, materials, material_index):
         materials.append(replace(material, name=part_name))
         parts.append((part_name, triangles, normals, material_index[part_name]))
     return parts, notes
+
+
+def glossy_note(material):
+    """What a scene file's glossy material was read as (a line of the plan)."""
+    reflectance = " ".join(f"{value:g}" for value in material.glossy)
+    return (f"materials.{material.name}: glossy lobe, GGX alpha {material.roughness:g} "
+            f"(roughness), reflectance {reflectance} (glossy)")
 
 
 def is_obj_with_mtl(entry):

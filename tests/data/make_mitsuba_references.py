@@ -6,7 +6,7 @@
 NAME is a key of ``REFERENCES`` (default: all). Each scene is read by photonmap, so both
 renderers see the same triangles, normals and materials (photonmap's reading of the
 scene file, and of the OBJ and MTL); ``photonmap.measure.mitsuba`` converts it (two-sided
-diffuse, mirror and glass BSDFs, one-sided area emitters, box pixel filter, Mitsuba's path
+diffuse, mirror, glass and GGX glossy BSDFs, one-sided area emitters, box pixel filter, Mitsuba's path
 tracer of unbounded depth, ``scalar_rgb``). The runs use seeds 0, 1, ...; their mean is
 written (linear RGB, float32, (height, width, 3), row 0 at the top), and the relative MSE
 between the means of the even and the odd runs, divided by 4, estimates the reference's
@@ -31,6 +31,7 @@ REFERENCES = {   # name: (scene, file written, width, height)
     "cornell_box": (DATA / "obj" / "cornell_box.toml",
                     DATA / "obj" / "cornell_box-mitsuba.npy", 128, 128),
     "cornell-spheres": ("cornell-spheres", DATA / "cornell-spheres-128.npy", 128, 128),
+    "cornell-glossy": (DATA / "cornell-glossy.toml", DATA / "cornell-glossy-128.npy", 128, 128),
 }
 
 
