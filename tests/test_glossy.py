@@ -16,7 +16,12 @@ import pytest
 from scipy import stats
 
 from photonmap import glossy
+from photonmap.direct import direct_light
+from photonmap.emit import Photons
+from photonmap.scatter import trace_photons
+from photonmap.scene import scene_from_dict
 from photonmap.support.sampling import normalize
+from photonmap.support.trace import RayTracer
 
 ALPHA = 1e-4
 ROUGHNESSES = (0.05, 0.1, 0.3, 0.7, 1.0)
@@ -245,3 +250,91 @@ def test_mis_weights_of_one_direction_add_up_to_one():
     np.testing.assert_allclose(glossy.mis_weight(a, b) + glossy.mis_weight(b, a), 1.0)
     assert np.all(glossy.mis_weight(a[:10], b[:10]) == 1.0)
     assert glossy.mis_weight(np.zeros(1), np.zeros(1))[0] == 0.0
+
+
+# The lobe in the passes: photons keep their expected power, direct light its closed form
+
+def glossy_floor(glossy=0.8, roughness=0.3, diffuse=0.0, ceiling=0.5, light=None):
+    """A glossy floor (y = 0, 200 m wide) under a diffuse ceiling (y = 2); a point light,
+    or ``light``, a square area light facing down."""
+    data = {
+        "camera": {"position": [0, 1, 3], "look_at": [0, 0, 0], "fov": 40, "width": 4,
+                   "height": 4},
+        "materials": {"floor": {"diffuse": diffuse, "glossy": glossy,
+                                "roughness": roughness},
+                      "ceiling": {"diffuse": ceiling}},
+        "shapes": [{"name": "floor", "type": "rectangle", "material": "floor", "scale": 100,
+                    "rotate": {"axis": "x", "degrees": -90}},
+                   {"name": "ceiling", "type": "rectangle", "material": "ceiling",
+                    "scale": 100, "translate": [0, 2, 0],
+                    "rotate": {"axis": "x", "degrees": 90}}],
+        "lights": [{"position": [0, 1, 0], "intensity": 1}],
+    }
+    if light is not None:
+        data["materials"]["lamp"] = {"emission": 1.0}
+        data["shapes"][1:] = [light]
+        data["lights"] = []
+    return scene_from_dict(data, path="glossy-floor.toml")
+
+
+def test_photons_keep_the_power_the_lobe_reflects():
+    # Photons straight from a point onto a glossy floor (rho_g 0.8, no diffuse part, so
+    # none is stored there) at 60 degrees: P_g = 0.8 of them leave along the lobe with
+    # Phi rho_g G1 / P_g, and what reaches the ceiling (stored there) or escapes past it
+    # is, on average, Phi rho_g A(w_o) with A the lobe's albedo (quadrature above).
+    scene = glossy_floor()
+    n = 100_000
+    direction = np.tile([np.sin(np.radians(60)), -np.cos(np.radians(60)), 0.0], (n, 1))
+    photons = Photons(np.tile([0.0, 1.0, 0.0], (n, 1)), direction, np.full((n, 3), 1.0 / n))
+    records, stats_ = trace_photons(scene, RayTracer(scene, workers=1), photons,
+                                    rng=np.random.default_rng(31), max_bounces=2)
+    assert abs(stats_.glossy - 0.8 * n) < 4 * np.sqrt(n * 0.8 * 0.2)    # only the floor's
+    assert np.all(records.bounces == 1)                # all at the ceiling
+    reflected = records.power.sum(axis=0) + stats_.escaped_power
+    expected = 0.8 * directional_albedo(np.cos(np.radians(60)), 0.3)
+    # a photon carries X = G1 / n with probability 0.8, else 0: Var(X) <= E[X^2] <= 0.8/n^2
+    sigma = np.sqrt(0.8 / n)
+    assert np.all(np.abs(reflected - expected) < 4 * sigma), (reflected, expected)
+
+
+def test_light_and_lobe_samples_add_up_to_the_direct_light():
+    # A small square light (0.4 m, L_e = 1) 1 m above a glossy point, seen 40 degrees off
+    # the normal: direct_light's shadow rays (weighted by the power heuristic) plus the
+    # eye rays' lobe samples that meet the light (weighted by lobe_sample_mis_weight) give
+    # the quadrature of rho_g f_GGX L_e cos over the light, for a sharp and a rough lobe.
+    light = {"name": "lamp", "type": "rectangle", "material": "lamp", "scale": 0.2,
+             "translate": [-0.5, 1.0, 0.0], "rotate": {"axis": "x", "degrees": 90}}
+    n = 200_000
+    outgoing = np.array([np.sin(np.radians(40)), np.cos(np.radians(40)), 0.0])
+    for roughness in (0.05, 0.3):
+        scene = glossy_floor(glossy=0.6, roughness=roughness, light=light)
+        tracer = RayTracer(scene, workers=1)
+        hits = tracer.intersect(np.tile(outgoing, (n, 1)) * 1e-3 + [0, 1e-3, 0],
+                                -np.tile(outgoing, (n, 1)))
+        assert np.all(hits.hit)
+        normal = np.tile([0.0, 1.0, 0.0], (n, 1))
+        lobe = glossy.GlossyLobe.at(scene, hits.material, -np.tile(outgoing, (n, 1)))
+        rng = np.random.default_rng(32)
+        by_light = direct_light(scene, tracer, hits.position, normal, normal, np.zeros((n, 3)),
+                                rng=rng, glossy=lobe)
+        origin, direction, weight, _, pdf = glossy.glossy_rays(
+            scene, tracer, hits, -np.tile(outgoing, (n, 1)), np.ones((n, 3)), rng=rng)
+        found = tracer.intersect(origin, direction)
+        lit = found.hit & (np.sum(direction * found.geometric_normal, axis=1) < 0)
+        mis = glossy.lobe_sample_mis_weight(glossy.light_area_of_triangles(scene), found,
+                                            found.distance, direction, pdf)
+        by_lobe = np.zeros((n, 3))
+        by_lobe[:len(weight)] = np.where(lit[:, None], weight * mis[:, None], 0.0)
+        total = by_light + by_lobe
+        # the quadrature: 400 x 400 points on the light
+        grid = (np.arange(400) + 0.5) / 400 * 0.4 - 0.2
+        x, z = np.meshgrid(grid - 0.5, grid, indexing="ij")
+        y = np.stack([x.ravel(), np.ones(x.size), z.ravel()], axis=1)
+        distance2 = np.sum(y * y, axis=1)
+        w_i = y / np.sqrt(distance2)[:, None]
+        f, _ = glossy.glossy_reflectance(np.tile(outgoing, (len(y), 1)), w_i,
+                                         np.tile([0.0, 1.0, 0.0], (len(y), 1)), roughness)
+        exact = 0.6 * np.sum(f * w_i[:, 1] * w_i[:, 1] / distance2) * (0.4 / 400) ** 2
+        mean, error = total.mean(axis=0), total.std(axis=0) / np.sqrt(n)
+        assert np.all(np.abs(mean - exact) < 4 * error + 1e-4 * exact), (roughness, mean,
+                                                                         exact, error)
