@@ -11,17 +11,24 @@
   directional albedo int f_GGX (n.w_i) dw_i, integrated by quadrature from ``evaluate_ggx``.
 """
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from scipy import stats
 
-from photonmap import glossy
+from photonmap import glossy, load_scene
 from photonmap.direct import direct_light
+from photonmap.measure.reference import path_trace
+from photonmap.render import RenderSettings, render
 from photonmap.emit import Photons
 from photonmap.scatter import trace_photons
 from photonmap.scene import scene_from_dict
+from photonmap.support.image import relative_mse
 from photonmap.support.sampling import normalize
 from photonmap.support.trace import RayTracer
+
+DATA = Path(__file__).parent / "data"
 
 ALPHA = 1e-4
 ROUGHNESSES = (0.05, 0.1, 0.3, 0.7, 1.0)
@@ -338,3 +345,55 @@ def test_light_and_lobe_samples_add_up_to_the_direct_light():
         mean, error = total.mean(axis=0), total.std(axis=0) / np.sqrt(n)
         assert np.all(np.abs(mean - exact) < 4 * error + 1e-4 * exact), (roughness, mean,
                                                                          exact, error)
+
+
+# A glossy scene against Mitsuba 3 (tests/data/cornell-glossy-128.npy, tests/data/README.md)
+
+def mitsuba_blocks(size):
+    """The glossy box's Mitsuba image at size x size (block means), and the pixels that see
+    the light (their jittered samples on its edge are the jitter's noise)."""
+    reference = np.load(DATA / "cornell-glossy-128.npy").astype(np.float64)
+    factor = reference.shape[0] // size
+    blocks = reference.reshape(size, factor, size, factor, 3)
+    return blocks.mean(axis=(1, 3)), blocks.max(axis=(1, 3, 4)) > 2.0
+
+
+def test_glossy_cornell_box_against_mitsuba():
+    # 32x32, 50k photons, 8 spp, final gathering of 16 rays at 2 of them (the settings of
+    # tests/test_obj.py's Mitsuba checks). Over seeds 1-8, away from the pixels that see
+    # the light: relative MSE 0.0078-0.0087, channel means 0.983-1.005 of Mitsuba's. The
+    # diffuse Cornell box (scenes/cornell.toml against tests/data/cornell-256.npy) at the
+    # same settings and seeds: 0.0081-0.0095. Bound: the diffuse box's largest, 0.0095,
+    # and 2.5% on the means.
+    scene = load_scene(DATA / "cornell-glossy.toml")
+    reference, light = mitsuba_blocks(32)
+    result = render(scene, RenderSettings.for_scene(scene, photons=50_000, spp=8,
+                                                    gather_spp=2, gather_rays=16, width=32,
+                                                    height=32, seed=3, workers=1))
+    image = result.image.astype(np.float64)
+    assert relative_mse(image[~light], reference[~light]) < 0.0095
+    ratio = image[~light].mean(axis=0) / reference[~light].mean(axis=0)
+    assert np.all(np.abs(ratio - 1) < 0.025), ratio
+    plan = "\n".join(result.plan)
+    assert "read: materials.glossy_box: glossy lobe, GGX alpha 0.05 (roughness)" in plan
+    assert "caustic map: 200,000 photons aimed at the bounding spheres of floor, small box" in plan
+
+
+@pytest.mark.slow
+def test_path_tracer_agrees_with_mitsuba_on_the_glossy_box():
+    # The reference path tracer, the ground truth of `reference` and `converge`, on the
+    # glossy box: 32x32 at 512 spp (seed 5), in 8x8 blocks of 4x4 pixels against
+    # Mitsuba's: their mean difference is about one standard error, and the image's channel
+    # means agree within 1%. (Rare bright paths, the floor's reflection of the light seen
+    # from the ceiling, make single blocks' errors heavy-tailed: the bound on the mean.)
+    scene = load_scene(DATA / "cornell-glossy.toml")
+    result = path_trace(scene, 512, seed=5, width=32, height=32, workers=2)
+    reference, _ = mitsuba_blocks(32)
+    image = result.image.astype(np.float64)
+    blocks = image.reshape(8, 4, 8, 4, 3).mean(axis=(1, 3))
+    expected = reference.reshape(8, 4, 8, 4, 3).mean(axis=(1, 3))
+    error = np.sqrt(result.variance.reshape(8, 4, 8, 4, 3).sum(axis=(1, 3)) / 16**2)
+    z = (blocks - expected) / error
+    assert np.mean(np.abs(z)) < 1.3, np.mean(np.abs(z))
+    ratio = image.mean(axis=(0, 1)) / reference.mean(axis=(0, 1))
+    assert np.all(np.abs(ratio - 1) < 0.01), ratio
