@@ -382,10 +382,11 @@ def test_glossy_cornell_box_against_mitsuba():
 @pytest.mark.slow
 def test_path_tracer_agrees_with_mitsuba_on_the_glossy_box():
     # The reference path tracer, the ground truth of `reference` and `converge`, on the
-    # glossy box: 32x32 at 512 spp (seed 5), in 8x8 blocks of 4x4 pixels against
-    # Mitsuba's: their mean difference is about one standard error, and the image's channel
-    # means agree within 1%. (Rare bright paths, the floor's reflection of the light seen
-    # from the ceiling, make single blocks' errors heavy-tailed: the bound on the mean.)
+    # glossy box: 32x32 at 512 spp, in 8x8 blocks of 4x4 pixels against Mitsuba's.
+    # Measured, seeds 5 and 6: mean |difference| 0.98 and 0.91 standard errors (the
+    # largest 5.0 and 3.2: rare bright paths, the floor's reflection of the light seen from
+    # the ceiling, make single blocks heavy-tailed, hence a bound on the mean), channel
+    # means 0.997-0.999 of Mitsuba's. Bounds: 1.3 standard errors and 1%.
     scene = load_scene(DATA / "cornell-glossy.toml")
     result = path_trace(scene, 512, seed=5, width=32, height=32, workers=2)
     reference, _ = mitsuba_blocks(32)
