@@ -361,7 +361,7 @@ def mitsuba_blocks(size):
 def test_glossy_cornell_box_against_mitsuba():
     # 32x32, 50k photons, 8 spp, final gathering of 16 rays at 2 of them (the settings of
     # tests/test_obj.py's Mitsuba checks). Over seeds 1-8, away from the pixels that see
-    # the light: relative MSE 0.0078-0.0087, channel means 0.983-1.005 of Mitsuba's. The
+    # the light: relative MSE 0.0077-0.0086, channel means 0.984-1.005 of Mitsuba's. The
     # diffuse Cornell box (scenes/cornell.toml against tests/data/cornell-256.npy) at the
     # same settings and seeds: 0.0081-0.0095. Bound: the diffuse box's largest, 0.0095,
     # and 2.5% on the means.

@@ -427,19 +427,28 @@ def mitsuba_reference(name, size):
 
 
 def test_mcguires_cornell_box_against_mitsuba():
-    # CornellBox-Original.obj: 32x32, 50k photons, 8 spp, final gathering of 16 rays at
-    # 2 of them. Measured over seeds 1-6: relative MSE 0.0035-0.0042 away from the 12
-    # pixels that see the light, channel means 0.982-1.016 of Mitsuba's; bounds 0.0055 and
-    # 3%. (At the scene's defaults, 128x128: relative MSE 0.0017 over the whole image.)
+    # CornellBox-Original.obj as written: its two boxes are Kd 0, Ks 0.725 0.71 0.68,
+    # Ns 200, illum 2: glossy, GGX alpha 0.0995 (photonmap/glossy.py), and Mitsuba's
+    # reference renders them with the same lobe (a GGX roughconductor). 32x32, 50k photons,
+    # 8 spp, final gathering of 16 rays at 2 of them. Measured over seeds 1-8: relative MSE
+    # 0.0046-0.0056 away from the 12 pixels that see the light, channel means 0.985-1.004
+    # of Mitsuba's. The diffuse Cornell box (scenes/cornell.toml) at the same settings and
+    # seeds: 0.0081-0.0095 (tests/test_glossy.py). Bounds: 0.0070 and 3%.
     scene = load_scene(OBJ_DATA / "CornellBox-Original.toml")
     assert len(scene.triangles) == 36
     assert [light.name for light in scene.area_lights] == ["CornellBox-Original/light"]
+    boxes = [m for m in scene.materials if m.name.endswith("Box")]
+    assert [m.name for m in boxes] == ["CornellBox-Original/shortBox",
+                                       "CornellBox-Original/tallBox"]
+    for box in boxes:
+        assert np.array_equal(box.glossy, [0.725, 0.71, 0.68]) and not box.diffuse.any()
+        assert box.roughness == pytest.approx(np.sqrt(2 / 202), rel=1e-15)
     reference, light = mitsuba_reference("CornellBox-Original", 32)
     result = render(scene, RenderSettings.for_scene(scene, photons=50_000, spp=8,
                                                     gather_spp=2, gather_rays=16, width=32,
                                                     height=32, seed=7, workers=1))
     image = result.image.astype(np.float64)
-    assert relative_mse(image[~light], reference[~light]) < 0.0055
+    assert relative_mse(image[~light], reference[~light]) < 0.0070
     ratio = image[~light].mean(axis=0) / reference[~light].mean(axis=0)
     assert np.all(np.abs(ratio - 1) < 0.03), ratio
 
