@@ -17,13 +17,14 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from photonmap import glossy, load_scene
+from photonmap import glossy, glossy_passes, load_scene
 from photonmap.direct import direct_light
 from photonmap.measure.reference import path_trace
 from photonmap.render import RenderSettings, render
 from photonmap.emit import Photons
 from photonmap.scatter import trace_photons
 from photonmap.scene import scene_from_dict
+from photonmap.scene.mtl import roughness_from_shininess
 from photonmap.support.image import relative_mse
 from photonmap.support.sampling import normalize
 from photonmap.support.trace import RayTracer
@@ -99,7 +100,7 @@ def test_lobe_is_reciprocal_and_zero_below():
 
 
 def test_shininess_to_roughness():
-    np.testing.assert_allclose(glossy.roughness_from_shininess([0, 10, 200, 1e6]),
+    np.testing.assert_allclose(roughness_from_shininess([0, 10, 200, 1e6]),
                                [1.0, np.sqrt(2 / 12), np.sqrt(2 / 202), np.sqrt(2 / 1000002)])
 
 
@@ -320,15 +321,15 @@ def test_light_and_lobe_samples_add_up_to_the_direct_light():
                                 -np.tile(outgoing, (n, 1)))
         assert np.all(hits.hit)
         normal = np.tile([0.0, 1.0, 0.0], (n, 1))
-        lobe = glossy.GlossyLobe.at(scene, hits.material, -np.tile(outgoing, (n, 1)))
+        lobe = glossy_passes.GlossyLobe.at(scene, hits.material, -np.tile(outgoing, (n, 1)))
         rng = np.random.default_rng(32)
         by_light = direct_light(scene, tracer, hits.position, normal, normal, np.zeros((n, 3)),
                                 rng=rng, glossy=lobe)
-        origin, direction, weight, _, pdf = glossy.glossy_rays(
+        origin, direction, weight, _, pdf = glossy_passes.glossy_rays(
             scene, tracer, hits, -np.tile(outgoing, (n, 1)), np.ones((n, 3)), rng=rng)
         found = tracer.intersect(origin, direction)
         lit = found.hit & (np.sum(direction * found.geometric_normal, axis=1) < 0)
-        mis = glossy.lobe_sample_mis_weight(glossy.light_area_of_triangles(scene), found,
+        mis = glossy_passes.lobe_sample_mis_weight(glossy_passes.light_area_of_triangles(scene), found,
                                             found.distance, direction, pdf)
         by_lobe = np.zeros((n, 3))
         by_lobe[:len(weight)] = np.where(lit[:, None], weight * mis[:, None], 0.0)

@@ -8,9 +8,12 @@ import math
 
 import numpy as np
 
-from ..glossy import MAX_ROUGHNESS, MIN_ROUGHNESS
 from ..support.camera import Camera
 from .model import Material, PointLight, SceneError
+
+
+MIN_ROUGHNESS = 1e-3    # a glossy lobe's alpha (photonmap/glossy.py): below, a mirror
+MAX_ROUGHNESS = 1.0
 
 
 MATERIAL_KEYS = {"diffuse", "specular", "transmission", "ior", "emission", "glossy",

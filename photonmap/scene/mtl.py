@@ -8,8 +8,7 @@
 
 import numpy as np
 
-from ..glossy import MIN_ROUGHNESS, roughness_from_shininess
-from .checks import read_material
+from .checks import MIN_ROUGHNESS, read_material
 from .model import SceneError
 from .obj import NO_MATERIAL, read_statements
 
@@ -40,6 +39,11 @@ def mtl_numbers(keys, key, default):
     if not values:
         raise ValueError(f"{key} has no value")
     return values * 3 if len(values) == 1 and len(default) == 3 else values[:len(default)]
+
+
+def roughness_from_shininess(shininess):
+    """GGX's alpha from an MTL Phong exponent Ns: ``alpha = sqrt(2 / (Ns + 2))``."""
+    return np.sqrt(2.0 / (np.asarray(shininess, dtype=np.float64) + 2.0))
 
 
 def mtl_material(path, entry, name, keys, source=None):
