@@ -106,12 +106,14 @@ class CausticStats:
 # The specular objects and the cones that hold them
 
 def specular_targets(scene):
-    """A bounding sphere for every shape whose material reflects or refracts specularly.
+    """A bounding sphere for every shape whose material reflects or refracts specularly,
+    or has a glossy lobe (beyond the lecture: a glossy bounce counts as specular in the
+    path type, glossy_passes.py).
 
     The centre is the middle of the shape's bounding box and the radius reaches its
     farthest vertex, slightly enlarged so that rounding never leaves a vertex outside.
     """
-    specular = scene.is_specular
+    specular = scene.is_specular | scene.is_glossy
     targets = []
     for shape in scene.shapes:
         if not specular[shape.material] or shape.stop <= shape.start:

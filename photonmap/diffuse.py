@@ -33,6 +33,7 @@ from .caustics import caustic_radiance
 from .direct import direct_light
 from .finalgather import final_gather
 from .gather import irradiance_estimate
+from .support.sampling import channel_max
 
 COMPONENTS = ("emitted", "direct", "specular", "caustics", "indirect")
 
@@ -51,6 +52,7 @@ class ShadingPoints:
     sample : (n,) int64, the pixel sample each point belongs to
     lookup : (n,) bool, whether this sample looks the photon maps up
     through_specular : bool, reached through mirrors or glass (the ``specular`` term)
+    lobe : glossy_passes.GlossyLobe or None, the points' glossy part (beyond the lecture)
     """
 
     hits: object
@@ -61,6 +63,7 @@ class ShadingPoints:
     sample: np.ndarray
     lookup: np.ndarray
     through_specular: bool
+    lobe: object = None
 
     @property
     def position(self):
@@ -70,7 +73,8 @@ class ShadingPoints:
         """The points ``index`` (an index array)."""
         return ShadingPoints(self.hits.select(index), self.normal[index],
                              self.geometric[index], self.rho_d[index], self.weight[index],
-                             self.sample[index], self.lookup[index], self.through_specular)
+                             self.sample[index], self.lookup[index], self.through_specular,
+                             None if self.lobe is None else self.lobe.select(index))
 
 
 class Components:
@@ -113,10 +117,11 @@ def shade_diffuse(context, points, components, timer, *, rng):
     if context.plan.direct_light:
         with timer("direct light (shadow rays)"):
             direct = direct_light(scene, tracer, points.position, points.normal,
-                                  points.geometric, points.rho_d, rng=rng)
+                                  points.geometric, points.rho_d, rng=rng,
+                                  glossy=points.lobe)
         components.add("direct", points.through_specular, points.sample,
                        points.weight * direct)
-    looked_up = points.select(np.flatnonzero(points.lookup))
+    looked_up = points.select(np.flatnonzero(points.lookup & (channel_max(points.rho_d) > 0)))
     weight = looked_up.weight * (settings.spp / settings.gather_spp)
     for name, estimate in map_estimates(context, looked_up, timer, rng=rng):
         components.add(name, looked_up.through_specular, looked_up.sample, weight * estimate)

@@ -27,11 +27,13 @@ w the direction to the light; cos(theta_x) = n_s . w.
 import numpy as np
 
 from .emit import intensity_towards, sample_points_on_light
+from .glossy import light_sample_pdf
+from .scene import AreaLight
 from .support.sampling import channel_max, dot, take
 from .support.trace import offset_origin
 
 
-def direct_light(scene, tracer, position, normal, geometric, rho_d, *, rng):
+def direct_light(scene, tracer, position, normal, geometric, rho_d, *, rng, glossy=None):
     """Direct light reflected by diffuse points: one shadow ray per light per point.
 
     Parameters
@@ -43,6 +45,9 @@ def direct_light(scene, tracer, position, normal, geometric, rho_d, *, rng):
     geometric : (n, 3) float64, unit geometric normals on the same side
     rho_d : (n, 3) float64, diffuse reflectance
     rng : numpy.random.Generator
+    glossy : glossy_passes.GlossyLobe or None, the points' glossy part: its light is added, each
+        sample weighted for multiple importance sampling against a lobe sample
+        (beyond the lecture: :mod:`photonmap.glossy`)
 
     Returns
     -------
@@ -66,5 +71,11 @@ def direct_light(scene, tracer, position, normal, geometric, rho_d, *, rng):
         origin = offset_origin(take(position, lit), take(geometric, lit), take(w, lit),
                                tracer.epsilon)
         visible = lit[~tracer.occluded(origin, take(target, lit))]
-        radiance[visible] += take(rho_d, visible) / np.pi * take(incident, visible)
+        f_r = take(rho_d, visible) / np.pi
+        if glossy is not None:          # and rho_g f_GGX, weighted against lobe samples
+            light_pdf = (light_sample_pdf(pdf_area, distance2, w, light_normal)
+                         if isinstance(light, AreaLight) else None)
+            f_r += glossy.light_sample_brdf(visible, take(w, visible), take(normal, visible),
+                                            light_pdf)
+        radiance[visible] += f_r * take(incident, visible)
     return radiance

@@ -49,6 +49,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .specular import choose_one_branch
+from .glossy_passes import concatenated, gather_glossy_rays, ray_count
 from .store import decode_unit
 from .support.optics import facing
 from .support.parallel import PassContext, run_tasks
@@ -289,7 +290,12 @@ def final_gather(scene, tracer, texels, hits, normal, reflectance, *, rays, max_
         # Mirrors and glass: follow one branch, chosen by its share of the flux
         material = np.take(scene.triangle_material, safe)
         goes_on = np.flatnonzero((triangle >= 0) & np.take(specular, material))
-        if depth == max_depth or len(goes_on) == 0:
+        # and glossy lobes, one sample each (beyond the lecture: glossy_passes.py)
+        lobe_rays = None
+        if scene.has_glossy and depth < max_depth:
+            lobe_rays = gather_glossy_rays(scene, tracer, triangle, u, v, distance, direction,
+                                           weight, point, rng=rng)
+        if depth == max_depth or len(goes_on) + ray_count(lobe_rays) == 0:
             break
         found = tracer.hits_on_triangles(triangle[goes_on], u[goes_on], v[goes_on],
                                          distance[goes_on])
@@ -297,6 +303,9 @@ def final_gather(scene, tracer, texels, hits, normal, reflectance, *, rays, max_
             scene, found, direction[goes_on], weight[goes_on], rng=rng)
         point = point[goes_on][shiny]
         origin = tracer.leave(found, direction)
+        if lobe_rays is not None:
+            origin, direction, weight, point = concatenated((origin, direction, weight, point),
+                                                            lobe_rays)
     return reflectance * gathered / rays
 
 

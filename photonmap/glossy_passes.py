@@ -29,6 +29,7 @@ import numpy as np
 
 from .glossy import glossy_bounce, glossy_reflectance, mis_weight
 from .support.sampling import channel_max, dot, take
+from .support.trace import offset_origin
 
 
 def light_area_of_triangles(scene):
@@ -144,6 +145,33 @@ def glossy_rays(scene, tracer, hits, direction, weight, *, rng):
             np.take(pdf, keep))
 
 
+def photon_glossy_bounce(scene, tracer, position, arriving, shading, geometric, material, *,
+                         rng):
+    """The glossy survivors of the photon pass: a sample of each one's lobe.
+
+    Parameters
+    ----------
+    scene : Scene
+    tracer : support.trace.RayTracer
+    position : (n, 3) float64, the hit points
+    arriving : (n, 3) float64, the photons' directions of travel
+    shading, geometric : (n, 3) float64, unit normals on the side the photons came from
+    material : (n,) int64, the hits' materials
+    rng : numpy.random.Generator
+
+    Returns
+    -------
+    leaving : (n, 3) float64, the new directions
+    origin : (n, 3) float64, the new rays' origins, off the surface
+    weight : (n,) float64, f_GGX cos / pdf = G1(w_i) (0 below the surface): the power
+        takes it, besides rho_g / P_g
+    """
+    leaving, weight, _ = glossy_bounce(arriving, shading, geometric,
+                                       np.take(scene.roughness, material),
+                                       rng.random((len(arriving), 2)))
+    return leaving, offset_origin(position, geometric, leaving, tracer.epsilon), weight
+
+
 def roulette_with_glossy(p_d, p_s, p_t, power, glossy):
     """Jensen's P_d, P_s, P_t and, after them, the glossy lobe's P_g = max(rho_g Phi) /
     max(Phi), all four scaled down together where they add up to more than 1.
@@ -172,8 +200,18 @@ def joined_rays(specular, glossy):
     """The specular branches (origin, direction, weight, parent) and the glossy rays of
     :func:`glossy_rays` as one set of rays, and each ray's lobe pdf (0 for the specular
     ones: a light they meet has no light sample to share with)."""
-    rays = tuple(np.concatenate([a, b]) for a, b in zip(specular, glossy[:4]))
+    rays = concatenated(specular, glossy[:4])
     return rays, np.concatenate([np.zeros(len(specular[3])), glossy[4]])
+
+
+def concatenated(rays, more):
+    """Two sets of rays, tuples of arrays with a row per ray, as one."""
+    return tuple(np.concatenate([a, b]) for a, b in zip(rays, more))
+
+
+def ray_count(rays):
+    """The rays in a tuple of arrays with a row per ray (0 for None)."""
+    return 0 if rays is None else len(rays[0])
 
 
 def gather_glossy_rays(scene, tracer, triangle, u, v, distance, direction, weight, point, *,
@@ -205,3 +243,72 @@ def plan_line(scene, settings):
             f"sample of each lobe (up to {settings.max_depth} bounces), the lobes' direct "
             "light from shadow rays and lobe samples weighted by multiple importance "
             "sampling; photons bounce off them as specular (L S+ D: the caustic map's)")
+
+
+@dataclass(frozen=True)
+class GlossyEyeRays:
+    """What the rendering pass's eye rays carry for glossy lobes, and what they do there.
+
+    Each eye ray that leaves a glossy lobe is one sample of it, and carries its pdf: a
+    light it meets is weighted against the shadow ray of the same point (multiple
+    importance sampling); every other ray has pdf 0, and a light it meets counts whole.
+    In a scene without glossy lobes every method leaves the rays as they are.
+
+    Attributes
+    ----------
+    scene : Scene
+    active : bool, the scene has glossy lobes (``plan.glossy``)
+    light_area : (m,) float64 or None, :func:`light_area_of_triangles`; None where no
+        shadow rays are traced (``mode="photons"``): a light met counts whole
+    pdf : (n,) float64 or None, each eye ray's lobe pdf
+    """
+
+    scene: object
+    active: bool
+    light_area: object
+    pdf: object
+
+    @staticmethod
+    def of(context, count):
+        """For ``count`` eye rays from the camera (none a lobe sample)."""
+        if not context.plan.glossy:
+            return GlossyEyeRays(context.scene, False, None, None)
+        area = light_area_of_triangles(context.scene) if context.plan.direct_light else None
+        return GlossyEyeRays(context.scene, True, area, np.zeros(count))
+
+    def select(self, index):
+        """The rays ``index`` (an index array) that hit something."""
+        if not self.active:
+            return self
+        return GlossyEyeRays(self.scene, True, self.light_area, np.take(self.pdf, index))
+
+    def emission_weight(self, hits, direction):
+        """(n, 1) MIS weights of the light the rays meet at ``hits``, or 1."""
+        if self.light_area is None:
+            return 1.0
+        return lobe_sample_mis_weight(self.light_area, hits, hits.distance, direction,
+                                      self.pdf)[:, None]
+
+    def shaded(self, material):
+        """(n,) bool: the hits on ``material`` are shaded (a diffuse part, or a glossy one)."""
+        shaded = np.take(self.scene.is_diffuse, material)
+        if self.active:
+            shaded = shaded | np.take(self.scene.is_glossy, material)
+        return shaded
+
+    def lobes(self, shaded, rows, direction):
+        """The :class:`GlossyLobe` of the shaded hits ``shaded``, the rows ``rows`` of the
+        rays along ``direction`` (n, 3); None in a scene without glossy lobes."""
+        if not self.active:
+            return None
+        return GlossyLobe.at(self.scene, shaded.material, take(direction, rows))
+
+    def with_lobe_rays(self, tracer, rays, hits, direction, weight, *, rng):
+        """The specular branches ``rays`` (origin, direction, weight, parent) and one
+        sample of each glossy lobe the rays met at ``hits`` (:func:`glossy_rays`): the
+        rays that go on, and their GlossyEyeRays."""
+        if not self.active:
+            return rays + (self,)
+        joined, pdf = joined_rays(rays, glossy_rays(self.scene, tracer, hits, direction,
+                                                    weight, rng=rng))
+        return joined + (GlossyEyeRays(self.scene, True, self.light_area, pdf),)

@@ -12,6 +12,7 @@ said from what the plan decided.
 from dataclasses import dataclass, replace
 
 from .caustics import specular_targets
+from .glossy_passes import plan_line
 from .scatter import CAUSTIC, DIRECT, INDIRECT
 
 MODES = ("full", "photons")
@@ -31,12 +32,14 @@ class Plan:
         straight from a light are left to the shadow rays)
     final_gathering : bool, indirect light by gather rays into precomputed irradiance
     caustic_map : bool, a separate map of L S+ D photons aimed at the specular shapes
+        (and the glossy ones: beyond the lecture, glossy_passes.py)
     caustics_from_global_map : bool, no caustic map, but final gathering (whose gather
         rays leave the light focused on P to the caustics): the global map's own L S+ D
         photons are looked up at the first diffuse point as the caustic map would be
     specular : bool, eye rays follow mirrors and glass (slide 2B)
     direct_light : bool, shadow rays to the lights
     lines : tuple of str, the plan as text
+    glossy : bool, eye rays and gather rays follow glossy lobes (beyond the lecture)
     """
 
     global_map: bool
@@ -48,6 +51,7 @@ class Plan:
     specular: bool
     direct_light: bool
     lines: tuple
+    glossy: bool = False
 
 
 def make_plan(scene, settings):
@@ -67,9 +71,10 @@ def make_plan(scene, settings):
     photons_only = settings.mode == "photons"
     global_map = scene.has_diffuse and settings.photons > 0
     final_gathering = global_map and settings.gather_rays > 0 and not photons_only
-    caustic_map = (scene.has_specular and scene.has_diffuse and settings.caustic_photons > 0
+    focusing = scene.has_specular or scene.has_glossy      # the caustic map's targets
+    caustic_map = (focusing and scene.has_diffuse and settings.caustic_photons > 0
                    and not photons_only)
-    caustics_from_global_map = scene.has_specular and final_gathering and not caustic_map
+    caustics_from_global_map = focusing and final_gathering and not caustic_map
     if photons_only or final_gathering:
         map_paths = ALL_PATHS                  # the whole map
         min_bounces = 0
@@ -80,7 +85,8 @@ def make_plan(scene, settings):
         map_paths = ALL_PATHS                  # the shadow rays have the direct ones
         min_bounces = 1
     plan = Plan(global_map, map_paths, min_bounces, final_gathering, caustic_map,
-                caustics_from_global_map, scene.has_specular, not photons_only, ())
+                caustics_from_global_map, scene.has_specular, not photons_only, (),
+                glossy=scene.has_glossy)
     lines = ([f"read: {note}" for note in scene.notes]
              + global_map_lines(scene, settings, plan)
              + specular_lines(scene, settings, plan)
@@ -109,12 +115,15 @@ def global_map_lines(scene, settings, plan):
 
 
 def specular_lines(scene, settings, plan):
-    if not scene.has_specular:
+    if not scene.has_specular and not plan.glossy:
         return ["caustic map: left out (no specular or refractive surface)",
                 "specular recursion: left out (no specular or refractive surface)"]
     recursion = (f"specular recursion: eye rays follow mirrors and glass up to "
                  f"{settings.max_depth} bounces")
-    return [caustic_map_line(scene, settings, plan), recursion]
+    if not scene.has_specular:
+        recursion = "specular recursion: left out (no mirror or glass)"
+    glossy = [plan_line(scene, settings)] if plan.glossy else []
+    return [caustic_map_line(scene, settings, plan), recursion] + glossy
 
 
 def caustic_map_line(scene, settings, plan):

@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .diffuse import COMPONENTS, Components, ShadingPoints, shade_diffuse
+from .glossy_passes import GlossyEyeRays
 from .passes import build_maps, stored_lines
 from .plan import make_plan
 from .settings import RenderSettings
@@ -207,6 +208,7 @@ def follow_eye_rays(context, origin, direction, pixel, lookup, components, timer
     tracer = context.tracer
     max_depth = context.settings.max_depth
     weight = np.ones((len(pixel), 3))          # the eye ray's throughput
+    glossy = GlossyEyeRays.of(context, len(pixel))   # beyond the lecture: glossy_passes.py
     for depth in range(max_depth + 1):
         with timer("eye rays" if depth == 0 else "specular rays"):
             hits = tracer.intersect(origin, direction)
@@ -218,30 +220,33 @@ def follow_eye_rays(context, origin, direction, pixel, lookup, components, timer
         weight = take(weight, index)
         pixel = pixel[index]
         lookup = lookup[index]
+        glossy = glossy.select(index)
         through_specular = depth > 0
 
         # Emitters show their radiance, on the side they emit to
         entering = dot(direction, hits.geometric_normal) < 0.0
         emitted = np.where(entering[:, None], take(scene.emission, hits.material), 0.0)
+        emitted *= glossy.emission_weight(hits, direction)
         components.add("emitted", through_specular, pixel, weight * emitted)
 
         # The diffuse part: direct light, caustics and indirect light
-        diffuse = np.flatnonzero(np.take(scene.is_diffuse, hits.material))
+        diffuse = np.flatnonzero(glossy.shaded(hits.material))
         if len(diffuse):
             shaded = hits.select(diffuse)
             shading, geometric = shaded.facing(take(direction, diffuse))   # to the eye
             rho_d = take(scene.diffuse, shaded.material)
             points = ShadingPoints(shaded, shading, geometric, rho_d,
                                    take(weight, diffuse), pixel[diffuse], lookup[diffuse],
-                                   through_specular)
+                                   through_specular, glossy.lobes(shaded, diffuse, direction))
             shade_diffuse(context, points, components, timer, rng=rng)
 
-        # Mirrors and glass: the ray tracer, recursively (2B)
-        if depth == max_depth or not context.plan.specular:
+        # Mirrors and glass: the ray tracer, recursively (2B); and glossy lobes
+        if depth == max_depth or not (context.plan.specular or context.plan.glossy):
             break
         follow = split_rays if depth < SPLIT_DEPTH else one_branch_rays
-        origin, direction, weight, parent = follow(scene, tracer, hits, direction, weight,
-                                                   rng=rng)
+        rays = follow(scene, tracer, hits, direction, weight, rng=rng)
+        origin, direction, weight, parent, glossy = glossy.with_lobe_rays(
+            tracer, rays, hits, direction, weight, rng=rng)
         pixel = pixel[parent]
         lookup = lookup[parent]
         if len(origin) == 0:

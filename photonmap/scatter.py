@@ -41,6 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .glossy_passes import photon_glossy_bounce, roulette_with_glossy
 from .store import PhotonRecords
 from .support.optics import dielectric_interface, mirror_direction
 from .support.sampling import channel_max, diffuse_bounce, take
@@ -51,7 +52,7 @@ CAUSTIC = 1
 INDIRECT = 2
 PATH_NAMES = {DIRECT: "direct (L D)", CAUSTIC: "caustic (L S+ D)",
               INDIRECT: "indirect (L ..D D)"}
-DIFFUSE, SPECULAR, REFRACTED, ABSORBED, ESCAPED = range(5)   # what happens at a hit
+DIFFUSE, SPECULAR, REFRACTED, GLOSSY, ABSORBED, ESCAPED = range(6)   # what happens at a hit
 DEFAULT_MAX_BOUNCES = 256
 MAX_BOUNCE_COUNT = 255                      # bounce counts are stored as uint8, saturated
 
@@ -65,11 +66,12 @@ class ScatterStats:
     emitted, stored : int, photons emitted and records stored
     emitted_power : (3,) float64 [W]
     diffuse, specular, refracted, absorbed : int, outcomes of Russian roulette
-    first_specular : int, photons reflected or refracted at their first hit (the start of
-        every L S+ D path)
+    first_specular : int, photons reflected (by a mirror or a glossy lobe) or refracted at
+        their first hit (the start of every L S+ D path)
     escaped, cut : int, photons that left the scene, and that the bounce cap ended
     escaped_power, cut_power : (3,) float64 [W], the power they took away
     max_bounces : int, the bounce cap
+    glossy : int, glossy outcomes (beyond the lecture: photonmap/glossy_passes.py)
     """
 
     emitted: int
@@ -85,6 +87,7 @@ class ScatterStats:
     cut: int
     cut_power: np.ndarray
     max_bounces: int
+    glossy: int = 0
 
     @staticmethod
     def total(parts, max_bounces):
@@ -129,13 +132,16 @@ def roulette_probabilities(power, diffuse, specular, transmission):
 
 
 # Assignment 1B.2
-def roulette(p_d, p_s, p_t, xi):
+def roulette(p_d, p_s, p_t, xi, p_g=0.0):
     """The outcome of each hit (n,) uint8 for uniform xi (n,): DIFFUSE where xi < p_d,
-    SPECULAR where xi < p_d + p_s, REFRACTED where xi < p_d + p_s + p_t, else ABSORBED."""
+    SPECULAR where xi < p_d + p_s, REFRACTED where xi < p_d + p_s + p_t, GLOSSY where
+    xi < p_d + p_s + p_t + p_g (beyond the lecture: photonmap/glossy_passes.py), else
+    ABSORBED."""
     p_ds = p_d + p_s
     outcome = (xi >= p_d).astype(np.uint8)
     outcome += xi >= p_ds
     outcome += xi >= p_ds + p_t
+    outcome += xi >= p_ds + p_t + p_g
     return outcome
 
 
@@ -160,6 +166,13 @@ class Flight:
     def __len__(self):
         return len(self.photon)
 
+    def select(self, keep):
+        """The photons where ``keep`` (n,) bool is true."""
+        rows = np.flatnonzero(keep)
+        return Flight(take(self.origin, rows), take(self.direction, rows),
+                      take(self.power, rows), np.take(self.path, rows),
+                      np.take(self.photon, rows))
+
 
 # Assignment 1B.6
 def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCES):
@@ -181,7 +194,8 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
     # rho_d, rho_s, rho_t of each material; a part no material has is left out (P = 0)
     parts = [table if np.any(table > 0.0) else None
              for table in (scene.diffuse, scene.specular, scene.transmission)]
-    tally = np.zeros(5, dtype=np.int64)         # photons per outcome: DIFFUSE ... ESCAPED
+    glossy = scene.glossy if scene.has_glossy else None     # rho_g (beyond the lecture)
+    tally = np.zeros(6, dtype=np.int64)         # photons per outcome: DIFFUSE ... ESCAPED
     escaped_power = np.zeros(3)
     first_specular = 0
     flight = Flight(photons.position, photons.direction, photons.power,
@@ -202,14 +216,19 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
         # Russian roulette: absorbed, reflected or refracted (or escaped: no hit)
         reflectances = [None if table is None else take(table, material) for table in parts]
         probabilities = roulette_probabilities(flight.power, *reflectances)
-        outcome = roulette(*probabilities, rng.random(len(flight)))
+        if glossy is None:
+            probabilities += (np.zeros(len(flight)),)
+        else:                                   # P_g after P_d, P_s and P_t
+            probabilities = roulette_with_glossy(*probabilities, flight.power,
+                                                 take(glossy, material))
+        outcome = roulette(*probabilities[:3], rng.random(len(flight)), probabilities[3])
         escaped = np.flatnonzero(~hits.hit)
         outcome[escaped] = ESCAPED
-        counts = np.bincount(outcome, minlength=5)
+        counts = np.bincount(outcome, minlength=6)
         tally += counts
         escaped_power += take(flight.power, escaped).sum(axis=0)
         if bounce == 0:
-            first_specular = int(counts[SPECULAR] + counts[REFRACTED])
+            first_specular = int(counts[SPECULAR] + counts[REFRACTED] + counts[GLOSSY])
         flight = scatter_survivors(scene, tracer, hits, facing, material, flight, outcome,
                                    probabilities, rng=rng)
 
@@ -220,7 +239,7 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
         refracted=int(tally[REFRACTED]), absorbed=int(tally[ABSORBED]),
         first_specular=first_specular, escaped=int(tally[ESCAPED]),
         escaped_power=escaped_power, cut=len(flight), cut_power=flight.power.sum(axis=0),
-        max_bounces=max_bounces)
+        max_bounces=max_bounces, glossy=int(tally[GLOSSY]))
     return records, stats
 
 
@@ -268,12 +287,15 @@ def scatter_survivors(scene, tracer, hits, facing, material, flight, outcome, pr
     diffuse bounce leaves about the ``facing`` normals (shading, geometric: turned to the
     side the photon came from); a mirror or a dielectric turns the hit's own normals.
     """
-    counts = np.bincount(outcome, minlength=5)
+    counts = np.bincount(outcome, minlength=6)
     order = np.argsort(outcome, kind="stable")[:counts[:ABSORBED].sum()]
     d = counts[DIFFUSE]
     s = d + counts[SPECULAR]
-    lobes = {DIFFUSE: slice(0, d), SPECULAR: slice(d, s), REFRACTED: slice(s, len(order))}
-    tables = {DIFFUSE: scene.diffuse, SPECULAR: scene.specular, REFRACTED: scene.transmission}
+    t = s + counts[REFRACTED]
+    lobes = {DIFFUSE: slice(0, d), SPECULAR: slice(d, s), REFRACTED: slice(s, t),
+             GLOSSY: slice(t, len(order))}
+    tables = {DIFFUSE: scene.diffuse, SPECULAR: scene.specular, REFRACTED: scene.transmission,
+              GLOSSY: scene.glossy}
     material = np.take(material, order)
     probability = np.concatenate([np.take(probabilities[lobe], order[lobes[lobe]])
                                   for lobe in lobes])
@@ -304,12 +326,20 @@ def scatter_survivors(scene, tracer, hits, facing, material, flight, outcome, pr
             leaving[k] = dielectric_bounce(arriving, shading, geometric, ior,
                                            rng.random(counts[lobe]))
         origin[k] = offset_origin(origin[k], geometric, leaving[k], tracer.epsilon)
-    # The path type of the photons that go on: a diffuse bounce makes it INDIRECT
+    if counts[GLOSSY]:          # beyond the lecture: a sample of the lobe, f cos / pdf
+        k = lobes[GLOSSY]
+        leaving[k], origin[k], lobe_weight = photon_glossy_bounce(
+            scene, tracer, origin[k], take(flight.direction, order[k]),
+            take(facing[0], order[k]), take(facing[1], order[k]), material[k], rng=rng)
+        reflectance[k] *= lobe_weight[:, None]
+    # The path type of the photons that go on: a diffuse bounce makes it INDIRECT (a
+    # glossy one counts as specular: glossy_passes.py says why)
     path = np.take(flight.path, order)
     path[:d] = INDIRECT
     path[d:] = np.where(path[d:] == INDIRECT, INDIRECT, CAUSTIC)
     power = survivor_power(take(flight.power, order), reflectance, probability)
-    return Flight(origin, leaving, power, path, np.take(flight.photon, order))
+    flight = Flight(origin, leaving, power, path, np.take(flight.photon, order))
+    return flight if counts[GLOSSY] == 0 else flight.select(channel_max(power) > 0.0)
 
 
 # Assignment 1B.4

@@ -329,8 +329,9 @@ def test_light_and_lobe_samples_add_up_to_the_direct_light():
             scene, tracer, hits, -np.tile(outgoing, (n, 1)), np.ones((n, 3)), rng=rng)
         found = tracer.intersect(origin, direction)
         lit = found.hit & (np.sum(direction * found.geometric_normal, axis=1) < 0)
-        mis = glossy_passes.lobe_sample_mis_weight(glossy_passes.light_area_of_triangles(scene), found,
-                                            found.distance, direction, pdf)
+        light_area = glossy_passes.light_area_of_triangles(scene)
+        mis = glossy_passes.lobe_sample_mis_weight(light_area, found, found.distance,
+                                                   direction, pdf)
         by_lobe = np.zeros((n, 3))
         by_lobe[:len(weight)] = np.where(lit[:, None], weight * mis[:, None], 0.0)
         total = by_light + by_lobe

@@ -27,7 +27,8 @@ LAYERS = [
                 "photonmap.passes", "photonmap.diffuse"]),
     ("the steps", ["photonmap.emit", "photonmap.scatter", "photonmap.store",
                    "photonmap.gather", "photonmap.caustics", "photonmap.specular",
-                   "photonmap.direct", "photonmap.finalgather"]),
+                   "photonmap.direct", "photonmap.finalgather", "photonmap.glossy",
+                   "photonmap.glossy_passes"]),
     ("reading scenes", ["photonmap.scene*"]),
     ("support", ["photonmap.support*"]),
 ]

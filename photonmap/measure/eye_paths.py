@@ -24,6 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..direct import direct_light
+from ..glossy import glossy_bounce
+from ..glossy_passes import lobe_sample_mis_weight, roulette_with_glossy
 from ..scatter import dielectric_bounce, roulette_probabilities
 from ..support.optics import mirror_direction, radiance_scale
 from ..support.sampling import channel_max, diffuse_bounce, dot, take
@@ -50,19 +52,25 @@ class Materials:
 # Next-event estimation: shadow rays to the lights (photonmap.direct, the renderer's own)
 
 def add_direct_light(scene, tracer, radiance, path, throughput, position, normal, geometric,
-                     rho_d, *, rng):
+                     rho_d, *, rng, glossy=None):
     """Next-event estimation at the diffuse ones of n path vertices, added in place.
 
     ``radiance`` (pixels, 3) gains ``throughput * L_direct`` at the rows ``path`` (n,) of the
-    vertices whose rho_d (n, 3) is not black; the other arrays are the vertices' (n, 3).
+    vertices whose rho_d (n, 3) is not black (or that have a ``glossy`` lobe,
+    glossy_passes.GlossyLobe); the other arrays are the vertices' (n, 3).
     """
-    diffuse = np.flatnonzero(channel_max(rho_d) > 0.0)
+    lit = channel_max(rho_d) > 0.0
+    if glossy is not None:
+        lit |= channel_max(glossy.reflectance) > 0.0
+    diffuse = np.flatnonzero(lit)
     if len(diffuse) == 0:
         return
     if len(diffuse) < len(rho_d):
         position, normal, geometric, rho_d, path, throughput = (
             take(a, diffuse) for a in (position, normal, geometric, rho_d, path, throughput))
-    direct = direct_light(scene, tracer, position, normal, geometric, rho_d, rng=rng)
+        glossy = None if glossy is None else glossy.select(diffuse)
+    direct = direct_light(scene, tracer, position, normal, geometric, rho_d, rng=rng,
+                          glossy=glossy)
     direct *= throughput
     radiance[path] += direct
 
@@ -70,13 +78,15 @@ def add_direct_light(scene, tracer, radiance, path, throughput, position, normal
 # Russian roulette: diffuse, mirror, dielectric or absorbed, with the photon pass's
 # probabilities (scatter.roulette_probabilities) on the path throughput instead of power
 
-def choose_bounces(throughput, rho_d, rho_s, rho_t, *, absorb, rng):
+def choose_bounces(throughput, rho_d, rho_s, rho_t, *, absorb, rng, rho_g=None):
     """Which paths go on, and how: Jensen's P_d, P_s, P_t on the throughput beta.
 
     Parameters
     ----------
     throughput : (n, 3) float64, beta
     rho_d, rho_s, rho_t : (n, 3) float64, the hit's reflectances
+    rho_g : (n, 3) float64 or None, the glossy lobes' (beyond the lecture: P_g after P_d,
+        P_s and P_t, ``glossy_passes.roulette_with_glossy``)
     absorb : bool, False where no path may end (the path tracer's first hits): the three
         are scaled to add up to 1, so that no path is absorbed there (unless its surface
         reflects nothing)
@@ -84,26 +94,32 @@ def choose_bounces(throughput, rho_d, rho_s, rho_t, *, absorb, rng):
 
     Returns
     -------
-    diffuse, mirror, dielectric : (d,), (m,), (t,) int64, the rows that bounce each way
-    weight : (d + m + t, 3) float64, rho_x / P_x for those rows, in that order
+    diffuse, mirror, dielectric, glossy : (d,), (m,), (t,), (g,) int64, the rows that
+        bounce each way (no glossy ones without rho_g)
+    weight : (d + m + t + g, 3) float64, rho_x / P_x for those rows, in that order
     """
     p_d, p_s, p_t = roulette_probabilities(throughput, rho_d, rho_s, rho_t)
+    p_g = np.zeros(len(throughput))
+    if rho_g is not None:
+        p_d, p_s, p_t, p_g = roulette_with_glossy(p_d, p_s, p_t, throughput, rho_g)
     if not absorb:
-        total = p_d + p_s + p_t
+        total = p_d + p_s + p_t + p_g
         total = np.where(total > 0.0, total, 1.0)
         p_d = p_d / total
         p_s = p_s / total
         p_t = p_t / total
+        p_g = p_g / total
     xi = rng.random(len(throughput))
     diffuse = np.flatnonzero(xi < p_d)
     mirror = np.flatnonzero((xi >= p_d) & (xi < p_d + p_s))
     dielectric = np.flatnonzero((xi >= p_d + p_s) & (xi < p_d + p_s + p_t))
+    glossy = np.flatnonzero((xi >= p_d + p_s + p_t) & (xi < p_d + p_s + p_t + p_g))
     weight = [take(rho, rows) / np.take(p, rows)[:, None]
               for rho, p, rows in ((rho_d, p_d, diffuse), (rho_s, p_s, mirror),
-                                   (rho_t, p_t, dielectric)) if len(rows)]
+                                   (rho_t, p_t, dielectric), (rho_g, p_g, glossy)) if len(rows)]
     weight = np.concatenate(weight) if len(weight) > 1 else (
         weight[0] if weight else np.zeros((0, 3)))
-    return diffuse, mirror, dielectric, weight
+    return diffuse, mirror, dielectric, glossy, weight
 
 
 def bounce_directions(direction, normal, geometric, entering, ior, rows, weight, u, *,
@@ -144,3 +160,41 @@ def bounce_directions(direction, normal, geometric, entering, ior, rows, weight,
     if len(parts) == 1:
         return parts[0]
     return np.concatenate(parts)
+
+
+# Glossy lobes (beyond the lecture: photonmap/glossy_passes.py)
+
+def glossy_directions(direction, arriving, normal, geometric, lobe, rows, weight, *, rng):
+    """The new directions of the paths ``rows`` (g,) that bounce off a glossy lobe, after
+    the others' ``direction`` (k, 3); their ``weight`` (g, 3) takes f cos / pdf = G1 in
+    place. ``arriving``, ``normal``, ``geometric`` (n, 3) and the ``lobe`` are the hits'.
+
+    Returns
+    -------
+    direction : (k + g, 3) float64
+    lobe_pdf : (k + g,) float64, the glossy rows' pdf, 0 for the others
+    """
+    lobe_pdf = np.zeros(len(direction))
+    if len(rows) == 0:
+        return direction, lobe_pdf
+    leaving, lobe_weight, pdf = glossy_bounce(take(arriving, rows), take(normal, rows),
+                                              take(geometric, rows),
+                                              np.take(lobe.roughness, rows),
+                                              rng.random((len(rows), 2)))
+    weight *= lobe_weight[:, None]
+    return np.concatenate([direction, leaving]), np.concatenate([lobe_pdf, pdf])
+
+
+def add_lobe_emission(radiance, path, throughput, hits, direction, entering, lobe_pdf,
+                      light_area, materials):
+    """The light that paths leaving a glossy lobe (``lobe_pdf`` > 0) meet at an emitter's
+    front, weighted by the power heuristic against next-event estimation's light sample
+    of the same point (glossy_passes.lobe_sample_mis_weight); added to ``radiance`` in
+    place at the rows ``path``."""
+    seen = np.flatnonzero(entering & (lobe_pdf > 0.0))
+    if len(seen) == 0:
+        return
+    mis = lobe_sample_mis_weight(light_area, hits.select(seen), np.take(hits.distance, seen),
+                                 take(direction, seen), np.take(lobe_pdf, seen))
+    emitted = take(materials.emission, np.take(hits.material, seen))
+    radiance[np.take(path, seen)] += take(throughput, seen) * emitted * mis[:, None]

@@ -89,8 +89,8 @@ def bsdf_dict(material):
     colours = [np.asarray(reflectance) / weight for weight, reflectance, _ in parts]
     if any(not np.allclose(colour, colours[0], rtol=1e-9, atol=1e-12) for colour in colours):
         raise ValueError(f"material {material.name!r}: its diffuse, mirror, glass and "
-                         "glossy parts differ in colour, which Mitsuba's blendbsdf renders wrongly "
-                         "(photonmap/measure/mitsuba.py)")
+                         "glossy parts differ in colour, which Mitsuba's blendbsdf renders "
+                         "wrongly (photonmap/measure/mitsuba.py)")
     # A blend of the first parts is blended with the next, its weight the next's share
     bsdf = None
     weight_so_far = 0.0

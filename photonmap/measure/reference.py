@@ -71,7 +71,9 @@ from ..support.image import check_finite
 from ..support.sampling import dot, take
 from ..support.parallel import PassContext, open_workers, worker_count
 from ..support.trace import offset_origin
-from .eye_paths import Materials, add_direct_light, bounce_directions, choose_bounces
+from ..glossy_passes import GlossyLobe, light_area_of_triangles
+from .eye_paths import (Materials, add_direct_light, add_lobe_emission, bounce_directions,
+                        choose_bounces, glossy_directions)
 from .pixel_samples import (REPLICATES, ReplicateSums, pixel_shifts, replicate_of,
                             rotated, sobol_point)
 
@@ -154,6 +156,8 @@ def trace_paths(scene, tracer, camera, pixel, materials, samples, *, rng,
     path = np.arange(n)                        # the sample each live path belongs to
     throughput = np.ones((n, 3))               # beta, the path's weight
     after_specular = np.ones(n, dtype=bool)    # the camera counts as specular
+    lobe_pdf = np.zeros(n)                     # after a glossy bounce, its pdf (else 0)
+    light_area = light_area_of_triangles(scene) if scene.has_glossy else None
 
     for depth in range(max_depth):
         if len(path) == 0:
@@ -165,6 +169,7 @@ def trace_paths(scene, tracer, camera, pixel, materials, samples, *, rng,
             hits = hits.select(keep)
             direction = take(direction, keep)
             path = np.take(path, keep)
+            lobe_pdf = np.take(lobe_pdf, keep)
             throughput = take(throughput, keep)
             after_specular = np.take(after_specular, keep)
         material = hits.material
@@ -175,29 +180,38 @@ def trace_paths(scene, tracer, camera, pixel, materials, samples, *, rng,
         if len(seen):
             radiance[np.take(path, seen)] += (take(throughput, seen) * take(
                 materials.emission, np.take(material, seen)))
+        if light_area is not None:  # or through a glossy lobe, weighted against NEE (MIS)
+            add_lobe_emission(radiance, path, throughput, hits, direction, entering,
+                              lobe_pdf, light_area, materials)
 
         # Next-event estimation at diffuse points
         side = np.where(entering, 1.0, -1.0)[:, None]
         normal = side * hits.shading_normal    # both normals on the side the ray came from
         geometric = side * hits.geometric_normal
         rho_d = take(materials.diffuse, material)
+        lobe = None if light_area is None else GlossyLobe.at(scene, material, direction)
         add_direct_light(scene, tracer, radiance, path, throughput, hits.position, normal,
-                         geometric, rho_d, rng=rng)
+                         geometric, rho_d, rng=rng, glossy=lobe)
 
         # Russian roulette (not at the first two hits): diffuse, mirror, glass or absorbed
         rows = choose_bounces(throughput, rho_d, take(materials.specular, material),
                               take(materials.transmission, material),
-                              absorb=depth >= ROULETTE_FROM, rng=rng)
-        weight = rows[3]
+                              absorb=depth >= ROULETTE_FROM, rng=rng,
+                              rho_g=None if lobe is None else lobe.reflectance)
+        weight = rows[4]
         diffuse_path = np.take(path, rows[0])
         u = (take(samples[:, 2 + 2 * depth:4 + 2 * depth], diffuse_path) if depth < 2
              else rng.random((len(diffuse_path), 2)))
-        direction = bounce_directions(direction, normal, geometric, entering,
-                                      np.take(materials.ior, material), rows[:3], weight,
-                                      u, rng=rng)
-        alive = np.concatenate(rows[:3])
+        smooth = len(weight) - len(rows[3])         # the rows that are not glossy
+        direction, lobe_pdf = glossy_directions(
+            bounce_directions(direction, normal, geometric, entering,
+                              np.take(materials.ior, material), rows[:3], weight[:smooth], u,
+                              rng=rng), direction, normal, geometric, lobe, rows[3],
+            weight[smooth:], rng=rng)
+        alive = np.concatenate(rows[:4])
         throughput = take(throughput, alive) * weight
-        after_specular = np.arange(len(alive)) >= len(rows[0])
+        after_specular = ((np.arange(len(alive)) >= len(rows[0]))
+                          & (np.arange(len(alive)) < smooth))
         path = np.take(path, alive)
         origin = offset_origin(take(hits.position, alive), take(geometric, alive), direction,
                                tracer.epsilon)

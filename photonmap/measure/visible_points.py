@@ -134,7 +134,7 @@ def trace_visible_points(scene, tracer, camera, pixel, materials, *, rng, shadow
                              geometric, rho_d, rng=rng)
 
         # A visible point, or a mirror or glass bounce
-        diffuse, mirror, dielectric, weight = choose_bounces(
+        diffuse, mirror, dielectric, _, weight = choose_bounces(
             throughput, rho_d, take(materials.specular, material),
             take(materials.transmission, material), absorb=False, rng=rng)
         found.append(VisiblePoints(np.take(path, diffuse), take(hits.position, diffuse),

@@ -32,6 +32,9 @@ class Material:
         refraction between them are chosen by the Fresnel equations
     ior : float, index of refraction of a dielectric (the outside is 1)
     emission : (3,) float64, emitted radiance L_e [W / (m^2 sr)]
+    glossy : (3,) float64, a glossy lobe's reflectance rho_g (p_g; beyond the lecture:
+        photonmap/glossy.py)
+    roughness : float, that lobe's width, GGX's alpha
     """
 
     name: str
@@ -40,6 +43,8 @@ class Material:
     transmission: np.ndarray
     ior: float
     emission: np.ndarray
+    glossy: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    roughness: float = 1.0
 
     @property
     def is_emissive(self):
@@ -112,8 +117,9 @@ class Scene:
     point_lights : tuple of PointLight
     render : dict, the scene's default render settings
     notes : tuple of str, what reading the files read, assumed and left out (a line each)
-    diffuse, specular, transmission, emission : (M, 3) float64, the materials as tables
-    ior : (M,) float64
+    diffuse, specular, transmission, emission, glossy : (M, 3) float64, the materials as
+        tables
+    ior, roughness : (M,) float64
     """
 
     name: str
@@ -152,6 +158,14 @@ class Scene:
         return read_only(np.array([m.ior for m in self.materials], dtype=np.float64))
 
     @cached_property
+    def glossy(self):
+        return read_only(np.array([m.glossy for m in self.materials]).reshape(-1, 3))
+
+    @cached_property
+    def roughness(self):
+        return read_only(np.array([m.roughness for m in self.materials], dtype=np.float64))
+
+    @cached_property
     def is_diffuse(self):
         """(M,) bool: the material has a diffuse part (rho_d > 0): photons are stored on
         it and eye rays shade it."""
@@ -161,6 +175,11 @@ class Scene:
     def is_specular(self):
         """(M,) bool: the material reflects or refracts specularly (rho_s or rho_t > 0)."""
         return read_only((self.specular.max(axis=1) > 0) | (self.transmission.max(axis=1) > 0))
+
+    @cached_property
+    def is_glossy(self):
+        """(M,) bool: the material has a glossy lobe (rho_g > 0, photonmap/glossy.py)."""
+        return read_only(self.glossy.max(axis=1) > 0)
 
     @property
     def lights(self):
@@ -194,6 +213,11 @@ class Scene:
     def has_specular(self):
         """Some triangle of the scene reflects or refracts specularly."""
         return bool(np.any(self.is_specular[np.unique(self.triangle_material)]))
+
+    @property
+    def has_glossy(self):
+        """Some triangle of the scene has a glossy lobe."""
+        return bool(np.any(self.is_glossy[np.unique(self.triangle_material)]))
 
     def scaled(self, factor):
         """The same scene with every length multiplied by ``factor``.
