@@ -22,7 +22,9 @@ and noise-free); the caustic map holds photons aimed at the specular objects (2D
 indirect light may come from final gathering (:mod:`photonmap.finalgather`) rather than
 from the global map itself. Only some of a pixel's samples look the maps up (indirect
 light varies slowly across a pixel): their terms are weighted by spp / gather_spp, so the
-pixel mean stays unbiased.
+pixel mean stays unbiased. A point with a glossy lobe (beyond the lecture:
+:mod:`photonmap.glossy_passes`) adds the lobe's direct light, from the same shadow rays;
+the maps are looked up for the diffuse part alone.
 """
 
 from dataclasses import dataclass
@@ -51,7 +53,8 @@ class ShadingPoints:
     weight : (n, 3) float64, the eye ray's throughput from the camera to here
     sample : (n,) int64, the pixel sample each point belongs to
     lookup : (n,) bool, whether this sample looks the photon maps up
-    through_specular : bool, reached through mirrors or glass (the ``specular`` term)
+    through_specular : bool, reached through mirrors, glass or a glossy lobe (the
+        ``specular`` term)
     lobe : glossy_passes.GlossyLobe or None, the points' glossy part (beyond the lecture)
     """
 
@@ -81,8 +84,8 @@ class Components:
     """The image's terms as sums over pixel samples: (samples, 3) float64 each.
 
     Every contribution goes to its own term where the eye ray meets its first surface and
-    to ``specular`` where it was reached through mirrors or glass; the terms add up to the
-    image.
+    to ``specular`` where it was reached through mirrors, glass or a glossy lobe; the terms
+    add up to the image.
     """
 
     def __init__(self, count):

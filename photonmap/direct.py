@@ -15,7 +15,10 @@ For each light, one shadow ray per point x:
     point light (intensity I at y):
         L_direct(x) = f_r I cos(theta_x) / |x - y|^2 * V(x, y)
 
-with f_r = rho_d / pi and V the shadow ray's visibility.
+with f_r = rho_d / pi and V the shadow ray's visibility. At a point with a glossy lobe
+(``glossy``, :mod:`photonmap.glossy_passes`), f_r gains rho_g f_GGX(w, w_o) times the power
+heuristic's weight of the light sample against a sample of the lobe, whose own weight
+the eye ray's lobe sample takes where it meets the light.
 
 One rule for which points a light reaches, shared by the renderer and the path tracer
 (:mod:`photonmap.measure.reference`): both normals are turned to the side the eye ray

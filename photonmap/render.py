@@ -29,7 +29,9 @@ once; this code sends ``spp`` samples through each pixel, each at a random place
 it, and averages them; an eye ray that meets an emitter shows its radiance; the direct
 part of the diffuse light comes from shadow rays (:mod:`photonmap.direct`), not from the
 map; and each contribution is kept in one of the components (emitted, direct, specular,
-caustics, indirect) that add up to the image.
+caustics, indirect) that add up to the image. A glossy surface (MTL ``Ks`` with ``Ns``)
+sends each eye ray on along one sample of its lobe, and its direct light comes from the
+shadow rays and the lobe samples together (:mod:`photonmap.glossy_passes`).
 """
 
 from dataclasses import dataclass

@@ -30,11 +30,13 @@ is then conserved exactly (a closed smooth-normal room stores ``Phi / (1 - rho)`
 order of the angle between n_s and n_g. A bounce cap ends the paths still alive after
 ``max_bounces`` hits and reports the power they carried (:attr:`ScatterStats.cut_power`).
 Random numbers, per bounce: one per photon (roulette), two per diffuse survivor, one per
-refracted one, from the generator passed in (a chunk's, :mod:`passes`).
+refracted one, two per glossy one, from the generator passed in (a chunk's, :mod:`passes`).
 
 Beyond the lecture: the slides' three outcomes are four here, "reflected" being diffuse
 (P_d) or specular (P_s); the probabilities are Jensen's, for RGB power; and a survivor's
 power is scaled by rho / P, which the slides leave out. The bounce cap is this code's.
+A material with a glossy lobe (MTL ``Ks`` with ``Ns``) gives a fifth outcome, GLOSSY, with
+P_g after P_d, P_s and P_t (:mod:`photonmap.glossy_passes`).
 """
 
 from dataclasses import dataclass

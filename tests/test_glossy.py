@@ -379,6 +379,9 @@ def test_glossy_cornell_box_against_mitsuba():
     plan = "\n".join(result.plan)
     assert "read: materials.glossy_box: glossy lobe, GGX alpha 0.05 (roughness)" in plan
     assert "caustic map: 200,000 photons aimed at the bounding spheres of floor, small box" in plan
+    assert "specular recursion: left out (no mirror or glass)" in plan
+    assert ("glossy lobes: glossy_floor (alpha 0.15), glossy_box (alpha 0.05); eye rays and "
+            "gather rays go on along one sample of each lobe (up to 8 bounces)") in plan
 
 
 @pytest.mark.slow
