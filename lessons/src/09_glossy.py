@@ -184,8 +184,11 @@ print("\n".join(line for line in full.plan if "glossy" in line or "caustic" in l
 
 # %% [markdown]
 # In the map alone the floor and the small box are matte: the box, with no diffuse part,
-# is black. The full render shows the reflections of the walls in the floor and the sharp
-# ones in the box: what eye rays find by sampling the lobe.
+# is black. The full render adds what eye rays find by sampling the lobes (the third
+# panel): the blurred reflections of the walls and the boxes in the floor, and the back
+# wall, sharp, in the small box's top. The box's front faces the open side of the room,
+# where there is nothing to reflect: it stays dark but for the floor near its foot, in
+# Mitsuba's image of the scene too (`tests/data/cornell-glossy-128.npy`).
 #
 # ## 4. What the ray tracer must do: sample the lobe, and the light
 #
