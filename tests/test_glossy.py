@@ -199,7 +199,7 @@ def test_pdf_integrates_to_one_over_the_sphere(alpha):
 def directional_albedo(cos_o, alpha):
     """int f_GGX (n.w_i) dw_i over the hemisphere, by the midpoint rule in (theta, phi)
     on a grid about the mirror direction's pole (fine enough for alpha >= 0.1)."""
-    w_i, solid_angle = polar_grid(3000, 600)
+    w_i, solid_angle = polar_grid(1500, 300)        # 1e-7 from a grid twice as fine
     w_o = outgoing_at(cos_o)
     f, _ = glossy.glossy_reflectance(np.tile(w_o, (len(w_i), 1)), w_i,
                                      np.tile([0.0, 0.0, 1.0], (len(w_i), 1)), alpha)
@@ -209,14 +209,15 @@ def directional_albedo(cos_o, alpha):
 @pytest.mark.parametrize("alpha,cos_o", [(0.1, 0.9), (0.3, 0.5), (0.7, 0.2), (1.0, 1.0)])
 def test_mean_weight_is_the_directional_albedo(alpha, cos_o):
     rng = np.random.default_rng(4)
-    arriving = -np.tile(outgoing_at(cos_o), (N, 1))
-    normal = np.tile([0.0, 0.0, 1.0], (N, 1))
-    _, weight, _ = glossy.glossy_bounce(arriving, normal, normal, np.full(N, alpha),
-                                        rng.random((N, 2)))
+    n = 200_000
+    arriving = -np.tile(outgoing_at(cos_o), (n, 1))
+    normal = np.tile([0.0, 0.0, 1.0], (n, 1))
+    _, weight, _ = glossy.glossy_bounce(arriving, normal, normal, np.full(n, alpha),
+                                        rng.random((n, 2)))
     assert np.all((weight >= 0) & (weight <= 1))
     albedo = directional_albedo(cos_o, alpha)
     assert 0 < albedo <= 1
-    assert weight.mean() == pytest.approx(albedo, abs=5 * weight.std() / np.sqrt(N) + 1e-4)
+    assert weight.mean() == pytest.approx(albedo, abs=5 * weight.std() / np.sqrt(n) + 1e-4)
 
 
 def test_bounce_weight_is_f_cos_over_pdf():
