@@ -16,7 +16,11 @@ steps once:
   normal (``sampling.diffuse_bounce``), mirrored (``optics.mirror_direction``), or
   reflected with the Fresnel probability F and refracted otherwise
   (``scatter.dielectric_bounce``, the photons' own), a refracted eye ray's radiance taking
-  1/eta^2 (``optics.radiance_scale``): eye rays carry radiance.
+  1/eta^2 (``optics.radiance_scale``): eye rays carry radiance;
+- glossy lobes (beyond the lecture, :mod:`photonmap.glossy_passes`): a fourth bounce,
+  P_g after P_d, P_s and P_t, along a sample of the lobe (:func:`glossy_directions`);
+  the light a lobe sample meets is weighted against next-event estimation's sample of
+  the same light (:func:`add_lobe_emission`), which weighs its own the other way.
 """
 
 from dataclasses import dataclass

@@ -44,10 +44,13 @@ pixel filter, as the Mitsuba reference in ``tests/data/`` uses):
   gains). Each pixel's standard error comes from 4 independent replicates.
 
 Where this departs from a textbook path tracer: diffuse surfaces are two-sided (as in
-the photon mapper), and there is no multiple importance sampling: emitters are found by
-shadow rays from diffuse points and by specular chains only, so a point light seen
-through glass (a caustic of a point light) is beyond this path tracer; use a small area
-light.
+the photon mapper), and multiple importance sampling is used at glossy lobes alone (the
+power heuristic between next-event estimation and the lobe's sample that meets a light,
+:mod:`photonmap.glossy_passes`, so that a sharp lobe reflects a small light without
+fireflies): elsewhere emitters are found by shadow rays from diffuse points and by
+specular chains only, so a point light seen through glass (a caustic of a point light)
+is beyond this path tracer; use a small area light. Glossy lobes are two-sided too, and
+a glossy bounce is a fourth choice of the roulette, P_g after P_d, P_s and P_t.
 
 Direct light is the renderer's own (:func:`photonmap.direct.direct_light`): one rule for
 which points a light reaches, so that the two differ only in what the renderer estimates
