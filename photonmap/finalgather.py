@@ -48,8 +48,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .specular import choose_one_branch
 from .glossy_passes import concatenated, gather_glossy_rays, ray_count
+from .specular import choose_one_branch
 from .store import decode_unit
 from .support.optics import facing
 from .support.parallel import PassContext, run_tasks

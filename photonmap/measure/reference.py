@@ -70,11 +70,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..glossy_passes import GlossyLobe, light_area_of_triangles
 from ..support.image import check_finite
 from ..support.sampling import dot, take
 from ..support.parallel import PassContext, open_workers, worker_count
 from ..support.trace import offset_origin
-from ..glossy_passes import GlossyLobe, light_area_of_triangles
 from .eye_paths import (Materials, add_direct_light, add_lobe_emission, bounce_directions,
                         choose_bounces, glossy_directions)
 from .pixel_samples import (REPLICATES, ReplicateSums, pixel_shifts, replicate_of,
