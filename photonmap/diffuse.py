@@ -22,7 +22,9 @@ and noise-free); the caustic map holds photons aimed at the specular objects (2D
 indirect light may come from final gathering (:mod:`photonmap.finalgather`) rather than
 from the global map itself. Only some of a pixel's samples look the maps up (indirect
 light varies slowly across a pixel): their terms are weighted by spp / gather_spp, so the
-pixel mean stays unbiased.
+pixel mean stays unbiased. A point with a glossy lobe (beyond the lecture:
+:mod:`photonmap.glossy_passes`) adds the lobe's direct light, from the same shadow rays;
+the maps are looked up for the diffuse part alone.
 """
 
 from dataclasses import dataclass
@@ -33,6 +35,7 @@ from .caustics import caustic_radiance
 from .direct import direct_light
 from .finalgather import final_gather
 from .gather import irradiance_estimate
+from .support.sampling import channel_max
 
 COMPONENTS = ("emitted", "direct", "specular", "caustics", "indirect")
 
@@ -50,7 +53,9 @@ class ShadingPoints:
     weight : (n, 3) float64, the eye ray's throughput from the camera to here
     sample : (n,) int64, the pixel sample each point belongs to
     lookup : (n,) bool, whether this sample looks the photon maps up
-    through_specular : bool, reached through mirrors or glass (the ``specular`` term)
+    through_specular : bool, reached through mirrors, glass or a glossy lobe (the
+        ``specular`` term)
+    lobe : glossy_passes.GlossyLobe or None, the points' glossy part (beyond the lecture)
     """
 
     hits: object
@@ -61,6 +66,7 @@ class ShadingPoints:
     sample: np.ndarray
     lookup: np.ndarray
     through_specular: bool
+    lobe: object = None
 
     @property
     def position(self):
@@ -70,15 +76,16 @@ class ShadingPoints:
         """The points ``index`` (an index array)."""
         return ShadingPoints(self.hits.select(index), self.normal[index],
                              self.geometric[index], self.rho_d[index], self.weight[index],
-                             self.sample[index], self.lookup[index], self.through_specular)
+                             self.sample[index], self.lookup[index], self.through_specular,
+                             None if self.lobe is None else self.lobe.select(index))
 
 
 class Components:
     """The image's terms as sums over pixel samples: (samples, 3) float64 each.
 
     Every contribution goes to its own term where the eye ray meets its first surface and
-    to ``specular`` where it was reached through mirrors or glass; the terms add up to the
-    image.
+    to ``specular`` where it was reached through mirrors, glass or a glossy lobe; the terms
+    add up to the image.
     """
 
     def __init__(self, count):
@@ -113,10 +120,11 @@ def shade_diffuse(context, points, components, timer, *, rng):
     if context.plan.direct_light:
         with timer("direct light (shadow rays)"):
             direct = direct_light(scene, tracer, points.position, points.normal,
-                                  points.geometric, points.rho_d, rng=rng)
+                                  points.geometric, points.rho_d, rng=rng,
+                                  glossy=points.lobe)
         components.add("direct", points.through_specular, points.sample,
                        points.weight * direct)
-    looked_up = points.select(np.flatnonzero(points.lookup))
+    looked_up = points.select(np.flatnonzero(points.lookup & (channel_max(points.rho_d) > 0)))
     weight = looked_up.weight * (settings.spp / settings.gather_spp)
     for name, estimate in map_estimates(context, looked_up, timer, rng=rng):
         components.add(name, looked_up.through_specular, looked_up.sample, weight * estimate)

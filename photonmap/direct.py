@@ -15,7 +15,10 @@ For each light, one shadow ray per point x:
     point light (intensity I at y):
         L_direct(x) = f_r I cos(theta_x) / |x - y|^2 * V(x, y)
 
-with f_r = rho_d / pi and V the shadow ray's visibility.
+with f_r = rho_d / pi and V the shadow ray's visibility. At a point with a glossy lobe
+(``glossy``, :mod:`photonmap.glossy_passes`), f_r gains rho_g f_GGX(w, w_o) times the power
+heuristic's weight of the light sample against a sample of the lobe, whose own weight
+the eye ray's lobe sample takes where it meets the light.
 
 One rule for which points a light reaches, shared by the renderer and the path tracer
 (:mod:`photonmap.measure.reference`): both normals are turned to the side the eye ray
@@ -27,11 +30,13 @@ w the direction to the light; cos(theta_x) = n_s . w.
 import numpy as np
 
 from .emit import intensity_towards, sample_points_on_light
+from .glossy import light_sample_pdf
+from .scene import AreaLight
 from .support.sampling import channel_max, dot, take
 from .support.trace import offset_origin
 
 
-def direct_light(scene, tracer, position, normal, geometric, rho_d, *, rng):
+def direct_light(scene, tracer, position, normal, geometric, rho_d, *, rng, glossy=None):
     """Direct light reflected by diffuse points: one shadow ray per light per point.
 
     Parameters
@@ -43,6 +48,9 @@ def direct_light(scene, tracer, position, normal, geometric, rho_d, *, rng):
     geometric : (n, 3) float64, unit geometric normals on the same side
     rho_d : (n, 3) float64, diffuse reflectance
     rng : numpy.random.Generator
+    glossy : glossy_passes.GlossyLobe or None, the points' glossy part: its light is added, each
+        sample weighted for multiple importance sampling against a lobe sample
+        (beyond the lecture: :mod:`photonmap.glossy`)
 
     Returns
     -------
@@ -66,5 +74,11 @@ def direct_light(scene, tracer, position, normal, geometric, rho_d, *, rng):
         origin = offset_origin(take(position, lit), take(geometric, lit), take(w, lit),
                                tracer.epsilon)
         visible = lit[~tracer.occluded(origin, take(target, lit))]
-        radiance[visible] += take(rho_d, visible) / np.pi * take(incident, visible)
+        f_r = take(rho_d, visible) / np.pi
+        if glossy is not None:          # and rho_g f_GGX, weighted against lobe samples
+            light_pdf = (light_sample_pdf(pdf_area, distance2, w, light_normal)
+                         if isinstance(light, AreaLight) else None)
+            f_r += glossy.light_sample_brdf(visible, take(w, visible), take(normal, visible),
+                                            light_pdf)
+        radiance[visible] += f_r * take(incident, visible)
     return radiance
