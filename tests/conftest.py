@@ -1,14 +1,20 @@
 """Shared test set-up: the implementation under test, and NumPy's floating-point traps.
 
-Students' assignments: every test of a lecture step takes the module it tests from the
-``impl`` fixture, never by importing it directly. By default that is the reference
-module (``photonmap.gather``); a student points the same tests at their own file with
+Students' assignments: every test of a lecture step takes the module it tests from a
+fixture, never by importing it directly. By default that is the reference module
+(``photonmap.gather``); an instructor points the same tests at a student's file with
 
     pytest tests/test_gather.py --impl gather=path/to/my_gather.py
 
 or through the environment: ``PHOTONMAP_IMPL_GATHER=path/to/my_gather.py pytest ...``.
 The file implements the same functions as ``photonmap/gather.py`` and may import the
 rest of the package (``from photonmap.support.sampling import dot``).
+
+- ``submission("gather")`` is the file as the checks grade it (``photonmap/checks/``):
+  each check runs on a hybrid of the reference and the student's one function it grades,
+  exactly as ``python -m photonmap check gather FILE`` runs it;
+- ``impl("gather")`` is the file as a whole module, for the tests that are not graded
+  function by function (``tests/test_stability.py``).
 """
 
 import importlib
@@ -18,6 +24,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
+from photonmap.checks.runner import FileProblem, Submission
 
 STEPS = ("emit", "scatter", "store", "gather", "caustics", "sampling", "optics")
 MODULES = {step: f"photonmap.{step}" for step in STEPS}     # where each step's reference is
@@ -74,6 +82,24 @@ def impl(request):
                 cache[step] = load_module(step, chosen[step])
             else:
                 cache[step] = importlib.import_module(MODULES[step])
+        return cache[step]
+
+    return get
+
+
+@pytest.fixture(scope="session")
+def submission(request):
+    """submission("gather") -> the checks.runner.Submission under test: the file --impl
+    names, graded function by function, or the reference module itself."""
+    chosen = implementations(request.config)
+    cache = {}
+
+    def get(step):
+        if step not in cache:
+            try:
+                cache[step] = Submission(step, chosen.get(step))
+            except FileProblem as problem:
+                pytest.fail(f"--impl {step}={chosen[step]}: {problem}", pytrace=False)
         return cache[step]
 
     return get
