@@ -182,7 +182,7 @@ def expect_within_sigma(value, mean, sigma, what, *, sigmas=4.0, slack=0.0):
     if not np.all(ok):
         raise AssertionError(
             f"{what}: {show(value)} where {show(mean)} was expected, within {sigmas:g} "
-            f"standard errors ({show(np.asarray(sigma) * sigmas + slack)})")
+            f"standard errors, {show(np.asarray(sigma) * sigmas + slack)}")
 
 
 def expect_chi_square(observed, expected, what, *, alpha=ALPHA):
