@@ -48,8 +48,12 @@ def cap_intersection(a, b, gamma):
     whose centres are gamma apart, |a - b| < gamma < a + b (Tovchigrechko and Vakser,
     2001; checked against the ring integral int_0^a 2 phi_0(t) sin t dt to 1e-12 in
     tests/test_caustics.py)."""
-    ca, cb, cg = np.cos(a), np.cos(b), np.cos(gamma)
-    sa, sb, sg = np.sin(a), np.sin(b), np.sin(gamma)
+    ca = np.cos(a)
+    cb = np.cos(b)
+    cg = np.cos(gamma)
+    sa = np.sin(a)
+    sb = np.sin(b)
+    sg = np.sin(gamma)
     return 2 * (np.pi - np.arccos((cg - ca * cb) / (sa * sb))
                 - ca * np.arccos((cb - cg * ca) / (sg * sa))
                 - cb * np.arccos((ca - cg * cb) / (sg * sb)))
@@ -58,7 +62,9 @@ def cap_intersection(a, b, gamma):
 def overlapping_targets(step):
     """Two spheres seen from the origin as cones of half-angles 0.3 and 0.2 rad whose
     axes are 0.35 rad apart: the cones overlap, neither axis lies in the other cone."""
-    alpha, beta, gamma = 0.3, 0.2, 0.35
+    alpha = 0.3
+    beta = 0.2
+    gamma = 0.35
     first = step.SpecularTarget("a", np.array([0.0, 0.0, 2.0]), 2.0 * np.sin(alpha))
     second = step.SpecularTarget(
         "b", 3.0 * np.array([np.sin(gamma), 0.0, np.cos(gamma)]), 3.0 * np.sin(beta))
@@ -162,7 +168,8 @@ def check_overlapping_cones_mixture_density_has_its_known_values(step):
     counts = np.array([300, 100])
     omega = 2 * np.pi * (1 - np.cos([alpha, beta]))
     origin = np.zeros((1, 3))
-    axis1, axis2 = np.array([[0.0, 0.0, 1.0]]), targets[1].center[None, :] / 3.0
+    axis1 = np.array([[0.0, 0.0, 1.0]])
+    axis2 = targets[1].center[None, :] / 3.0
     bisector = (axis1 + axis2) / np.linalg.norm(axis1 + axis2)
     for direction, target, expected, where in [
             (axis1, 0, 300 / omega[0], "on the axis of cone 1"),
@@ -352,7 +359,8 @@ def check_a_mirror_ring_puts_the_cusp_half_a_radius_from_the_centre(step):
     # in discs of radius r = 0.01 R, peaks at 0.51 R (measured); the bound allows a disc
     # radius before the cusp and three beyond it, where both branches of the cusp still
     # lie inside the disc.
-    radius, height = 1.0, 0.7
+    radius = 1.0
+    height = 0.7
     with tempfile.TemporaryDirectory() as folder:
         write_ring(Path(folder) / "ring.obj", radius, height)
         scene = scene_from_dict({

@@ -11,7 +11,8 @@ from .grading import (expect, expect_chi_square, expect_close, expect_equal, exp
                       expect_within_sigma, grades)
 
 # np.allclose's tolerances, where a bound is ported from a test that used them
-ALLCLOSE_RTOL, ALLCLOSE_ATOL = 1e-5, 1e-8
+ALLCLOSE_RTOL = 1e-5
+ALLCLOSE_ATOL = 1e-8
 
 
 def two_light_scene(area_radiance=2.0, point_intensity=0.5):

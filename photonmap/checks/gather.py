@@ -157,7 +157,9 @@ def check_a_uniformly_lit_plane_gives_e_times_k_over_k_minus_1(step):
     # Photons of a Poisson process of density lambda: E[k / (pi r_k^2)] = lambda k/(k-1).
     # 400 query points on a grid spaced wider than two radii: nearly independent
     # estimates, whose mean is tested within 4 standard errors.
-    n, power, k = 200_000, 3.0, 100
+    n = 200_000
+    power = 3.0
+    k = 100
     photon_map = plane_map(n, power, seed=4)
     query, normal = grid_on_the_plane()
     irradiance, _ = step.irradiance_estimate(photon_map, query, normal, k=k, max_radius=0.2)
@@ -179,7 +181,9 @@ def check_a_uniform_irradiance_gives_the_same_estimate_under_every_filter(step):
     # (measured 2e-9). The cone and the Gaussian take each ring's weight at its
     # mid-radius, a midpoint rule over 200 rings (measured 1.3e-5 and 5.7e-6); bound 1e-4,
     # where Jensen's alpha would be 47% off and a cone without its 1 - 2/(3k) 3x.
-    centre, r, irradiance = (0.3, 0.4), 0.25, 2.0
+    centre = (0.3, 0.4)
+    r = 0.25
+    irradiance = 2.0
     photon_map = polar_uniform_map(centre, r, irradiance)
     query = np.array([[centre[0], centre[1], 0.0]])
     for kind in FILTER_KINDS:
@@ -238,7 +242,9 @@ def check_k_larger_than_the_map_uses_every_photon(step):
 def check_a_uniformly_lit_plane_gives_rho_e_over_pi(step):
     # As for the irradiance: the mean of 400 nearly independent estimates within 4
     # standard errors of (rho / pi) E k / (k - 1), their spread about 1/sqrt(k)
-    n, power, k = 200_000, 3.0, 100
+    n = 200_000
+    power = 3.0
+    k = 100
     photon_map = plane_map(n, power, seed=4)
     query, normal = grid_on_the_plane()
     rho = np.array([0.8, 0.5, 0.2])

@@ -27,7 +27,10 @@ import numpy as np
 from ..teach import assignment
 from .grading import PACKAGE_DIR, checks_of
 
-PASSED, FAILED, NOT_WRITTEN, MISSING = "passed", "FAILED", "not written yet", "missing"
+PASSED = "passed"
+FAILED = "FAILED"
+NOT_WRITTEN = "not written yet"
+MISSING = "missing"
 
 
 class NotWritten(AssertionError):

@@ -213,7 +213,8 @@ def check_coloured_walls_keep_each_channels_expected_power(step):
     power = scene.point_lights[0].power
     runs = np.array([np.asarray(shoot(step, scene, 10_000, seed=100 + s)[0].power).sum(axis=0)
                      for s in range(8)])
-    mean, error = runs.mean(axis=0), runs.std(axis=0, ddof=1) / np.sqrt(len(runs))
+    mean = runs.mean(axis=0)
+    error = runs.std(axis=0, ddof=1) / np.sqrt(len(runs))
     expect_within_sigma(mean, power / (1 - rho), error, "stored power in a closed box of "
                         "reflectance (0.8, 0.4, 0.1), Phi / (1 - rho) per channel [W]",
                         sigmas=4.5, slack=1e-12)
@@ -299,7 +300,9 @@ def check_stored_power_in_a_closed_white_box(step):
 
 @grades("1B.6")
 def check_bounce_cap_reports_the_power_it_cuts(step):
-    n, rho, cap = 40_000, 0.8, 3
+    n = 40_000
+    rho = 0.8
+    cap = 3
     scene = closed_box(rho)
     power = scene.point_lights[0].power[0]
     records, stats = shoot(step, scene, n, seed=12, max_bounces=cap)
@@ -314,7 +317,8 @@ def check_bounce_cap_reports_the_power_it_cuts(step):
     # hits per photon: K = min(geometric, cap), P(K = k) = rho^(k-1) (1 - rho) for k < cap
     k = np.arange(1, cap + 1)
     p_k = np.append(rho ** (k[:-1] - 1) * (1 - rho), rho ** (cap - 1))
-    mean_k, var_k = np.sum(k * p_k), np.sum(k**2 * p_k) - np.sum(k * p_k) ** 2
+    mean_k = np.sum(k * p_k)
+    var_k = np.sum(k**2 * p_k) - np.sum(k * p_k) ** 2
     sigma = power / n * np.sqrt(n * var_k)
     expect_within_sigma(np.asarray(records.power).sum(axis=0), power * mean_k, sigma,
                         "stored power with a cap of 3 bounces, Phi (1 + rho + rho^2) [W]")
