@@ -15,7 +15,9 @@ Sub-commands:
   (``photonmap/measure/converge.py``);
 - ``scenes``: list the scenes that ``render`` finds by name;
 - ``assignment STEP --out my_STEP.py``: write a lecture step's module with the bodies of
-  its physics taken out, for a student to fill in (see ``photonmap/teach/assignment.py``).
+  its physics taken out, for a student to fill in (see ``photonmap/teach/assignment.py``);
+- ``check STEP my_STEP.py``: grade a student's module function by function, each with the
+  reference standing in for the others (see ``photonmap/checks/``).
 
 A scene that cannot be rendered stops the command before any photon is traced, with one
 line naming the file, the entry and the reason, and exit status 2.
@@ -28,8 +30,8 @@ import argparse
 import os
 import sys
 
-from .commands import (command_assignment, command_converge, command_reference,
-                       command_render, command_scenes)
+from .commands import (command_assignment, command_check, command_converge,
+                       command_reference, command_render, command_scenes)
 from .gather import FILTERS
 from .plan import MODES
 from .scene import SceneError
@@ -230,19 +232,32 @@ def build_parser():
     scenes_parser = commands.add_parser("scenes", help="list the scenes found by name")
     scenes_parser.set_defaults(run=command_scenes)
 
-    from .teach.assignment import STEPS as ASSIGNMENT_STEPS
+    from .teach.assignment import STEPS as ASSIGNMENT_STEPS, TAGS as ASSIGNMENT_TAGS
+    steps = ", ".join(f"{ASSIGNMENT_TAGS[step]} ({step})" for step in ASSIGNMENT_STEPS)
     assignment_parser = commands.add_parser(
         "assignment", help="write a lecture step's module with the bodies taken out",
         description="Write photonmap/STEP.py for a student: all but the bodies of the "
                     "functions marked '# Assignment 2C.1' (the step's physics), which raise "
-                    "NotImplementedError. `pytest tests/test_STEP.py --impl STEP=OUT` marks it.")
-    assignment_parser.add_argument("step", choices=ASSIGNMENT_STEPS, metavar="STEP",
-                                   help=f"one of {', '.join(ASSIGNMENT_STEPS)}")
+                    "NotImplementedError. `python -m photonmap check STEP OUT` grades them.")
+    assignment_parser.add_argument("step", metavar="STEP",
+                                   help=f"the step, by tag or by module: one of {steps}")
     assignment_parser.add_argument("--out", metavar="PATH",
                                    help="the file to write (default: my_STEP.py here)")
     assignment_parser.add_argument("--force", action="store_true",
                                    help="overwrite OUT if it exists")
     assignment_parser.set_defaults(run=command_assignment)
+
+    check_parser = commands.add_parser(
+        "check", help="grade a student's step, function by function",
+        description="Grade FILE, a student's photonmap/STEP.py (begun with `assignment "
+                    "STEP`), one marked function at a time, each with the reference "
+                    "standing in for the step's other functions: one line a function "
+                    "(passed; FAILED, with the first property that failed; not written "
+                    "yet), then a summary. Exit status 0 when every function passes.")
+    check_parser.add_argument("step", metavar="STEP",
+                              help=f"the step, by tag or by module: one of {steps}")
+    check_parser.add_argument("file", metavar="FILE", help="the student's module")
+    check_parser.set_defaults(run=command_check)
     return parser
 
 

@@ -88,23 +88,34 @@ def command_render(arguments):
 
 
 def command_assignment(arguments):
-    from .teach.assignment import AssignmentError, write_assignment
+    from .teach.assignment import AssignmentError, step_name, write_assignment
 
-    out = Path(arguments.out or f"my_{arguments.step}.py")
+    try:
+        step = step_name(arguments.step)
+    except AssignmentError as error:
+        print(f"photonmap: error: assignment: {error}", file=sys.stderr)
+        return 2
+    out = Path(arguments.out or f"my_{step}.py")
     if out.exists() and not arguments.force:
-        print(f"photonmap: error: assignment {arguments.step}: {out} exists; give --force "
+        print(f"photonmap: error: assignment {step}: {out} exists; give --force "
               "to overwrite it", file=sys.stderr)
         return 2
     try:
-        blanked = write_assignment(arguments.step, out)
+        blanked = write_assignment(step, out)
     except AssignmentError as error:
         print(f"photonmap: error: {error}", file=sys.stderr)
         return 2
     to_write = ", ".join(f"{mark} {name}" for mark, name in blanked)
-    print(f"wrote {out}: {len(blanked)} functions to write: {to_write}")
-    print(f"test it with: pytest tests/test_{arguments.step}.py "
-          f"--impl {arguments.step}={out}")
+    print(f"wrote {out.resolve()}: {len(blanked)} functions to write: {to_write}")
+    print(f"check them, each as soon as it is written: python -m photonmap check {step} {out}")
     return 0
+
+
+def command_check(arguments):
+    """check STEP FILE: a student's module graded function by function (photonmap/checks/)."""
+    from .checks.runner import check_file
+
+    return check_file(arguments.step, arguments.file)
 
 
 def command_progressive(arguments):

@@ -170,8 +170,11 @@ def test_a_file_that_does_not_import_gets_one_line(tmp_path):
 
 
 def test_a_step_is_named_by_module_or_by_tag():
-    assert runner.step_name("1A") == runner.step_name("emit") == "emit"
-    assert runner.step_name("2c") == "gather"
-    with pytest.raises(runner.FileProblem, match="not a step with an assignment: choose one "
-                                                 r"of 1A \(emit\), 1B \(scatter\)"):
-        runner.step_name("optics")
+    assert assignment.step_name("1A") == assignment.step_name("emit") == "emit"
+    assert assignment.step_name("2c") == "gather"
+    with pytest.raises(assignment.AssignmentError, match="not a step with an assignment: "
+                                                         r"choose one of 1A \(emit\), 1B"):
+        assignment.step_name("optics")
+    lines = []
+    assert runner.check_file("optics", "my_optics.py", out=lines.append) == 1
+    assert lines[0].startswith("'optics' is not a step with an assignment")

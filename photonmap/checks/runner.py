@@ -114,7 +114,10 @@ class Submission:
     """
 
     def __init__(self, step, path=None):
-        self.step = step_name(step)
+        try:
+            self.step = assignment.step_name(step)
+        except assignment.AssignmentError as error:
+            raise FileProblem(str(error)) from None
         self.reference_path = PACKAGE_DIR / f"{self.step}.py"
         reference_source = self.reference_path.read_text(encoding="utf-8")
         self.marks = [(mark, name) for mark, name, _ in
@@ -200,16 +203,6 @@ class Submission:
         checks = checks_of(self.step)
         for mark, _ in self.marks:
             yield self.verdict(mark, checks)
-
-
-def step_name(step):
-    """The module name of a step given by name ("scatter") or by tag ("1B")."""
-    by_tag = {tag: name for name, tag in assignment.TAGS.items()}
-    name = by_tag.get(step.upper(), step)
-    if name not in assignment.STEPS:
-        raise FileProblem(f"{step!r} is not a step with an assignment: choose one of "
-                          + ", ".join(f"{assignment.TAGS[s]} ({s})" for s in assignment.STEPS))
-    return name
 
 
 def describe_state(state, path):

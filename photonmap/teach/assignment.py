@@ -9,8 +9,9 @@ on the line above its ``def`` (or above its decorators):
 
 ``2C.2`` is the slide's step and the function's number in it. The same mark is in the
 step's lesson (its exercises cell), on the function's line of ``lessons/ASSIGNMENTS.md``
-and on the tests that grade it (``@pytest.mark.assignment("2C.2")``), so ``grep -r 2C.2``
-finds all four. The skeleton keeps everything but the bodies of the marked functions:
+and on the checks that grade it (``@grades("2C.2")`` in ``photonmap/checks/gather.py``),
+so ``grep -r 2C.2`` finds all four. The skeleton keeps everything but the bodies of the
+marked functions:
 the module docstring (the lecture's words and equations), the imports, the constants, the
 classes, and the plumbing (dataclass helpers, concatenation, byte counting, saving and
 loading, batching) whole, so that a student writes the physics and nothing else. Each
@@ -19,17 +20,18 @@ marked body, after its docstring, becomes
     raise NotImplementedError("gather.irradiance_estimate (2C.2): Photon flux density ...")
 
 naming the function, its mark and what to write (the first line of its docstring). The
-step's tests then run against the student's file,
+step's checks then grade the student's file function by function,
 
-    pytest tests/test_gather.py --impl gather=my_gather.py
+    python -m photonmap check gather my_gather.py
 
-and every failure names a function still to be written; the reference module passes the
-same tests (``--impl gather=photonmap/gather.py``).
+each function alone, with the reference standing in for the others
+(:mod:`photonmap.checks`); the reference module itself passes them all.
 
 - A step has 2 to 8 marked functions, numbered 1, 2, ... in the order they are to be
   written; a special method (``__len__``) cannot be marked, so the classes still build.
 - Relative imports ``from .support.sampling import dot`` become
   ``from photonmap.support.sampling import dot``, so the file works from any directory.
+- A step is named by its module (``gather``) or by its tag (``2C``): :func:`step_name`.
 
 The source is cut with the ``ast`` module's line numbers, so what is kept keeps its
 comments and layout exactly.
@@ -53,8 +55,19 @@ class AssignmentError(ValueError):
     """A step that has no module to hand out, or whose marks are wrong."""
 
 
+def step_name(step):
+    """The module name of a step given by its module (``gather``) or its tag (``2C``)."""
+    by_tag = {tag: name for name, tag in TAGS.items()}
+    name = by_tag.get(step.upper(), step)
+    if name not in STEPS:
+        choices = ", ".join(f"{TAGS[name]} ({name})" for name in STEPS)
+        raise AssignmentError(f"{step!r} is not a step with an assignment: choose one of "
+                              f"{choices}")
+    return name
+
+
 def step_source(step):
-    """The path of a step's reference module, ``photonmap/STEP.py``."""
+    """The path of a step's reference module, ``photonmap/STEP.py`` (STEP a module name)."""
     if step not in STEPS:
         raise AssignmentError(f"assignment {step!r}: not a lecture step (choose one of "
                               f"{', '.join(STEPS)})")
@@ -185,10 +198,11 @@ def make_skeleton(source, module, only=None):
     for first, last, replacement in sorted(edits, reverse=True):
         lines[first - 1:last] = replacement
     to_write = ", ".join(f"{mark} {name}" for mark, name in blanked)
-    header = (f"# Assignment: {module} ({PACKAGE}/{module}.py with the bodies of its "
-              "physics taken out).\n"
-              f"# Write every function that raises NotImplementedError, then test with\n"
-              f"#     pytest tests/test_{module}.py --impl {module}=THIS_FILE\n"
+    header = (f"# The assignment of step {TAGS[module]} ({module}): {PACKAGE}/{module}.py "
+              "with the bodies of its physics taken out.\n"
+              "# Write the functions that raise NotImplementedError, in the order of their\n"
+              "# marks, and check each as soon as it is written (one line per function):\n"
+              f"#     python -m photonmap check {module} THIS_FILE\n"
               + textwrap.fill(f"To write: {to_write}.", width=88,
                               initial_indent="# ", subsequent_indent="#     ") + "\n")
     text = header + "".join(lines)
@@ -210,9 +224,32 @@ def write_assignment(step, out):
     return blanked
 
 
+def find_file(path):
+    """The file ``path`` names: an absolute path as it is; a relative one in the working
+    directory or, failing that, in the nearest folder above it that holds it.
+
+    A notebook runs in its own folder (``lessons/``), while a student runs ``assignment``
+    where they work, often a folder above the notebooks (the clone, or the folder that
+    holds it): ``load_module_file("my_gather.py")`` finds the file there.
+    """
+    path = Path(path)
+    if path.is_absolute():
+        return path
+    here = Path.cwd()
+    for folder in [here, *here.parents]:
+        if (folder / path).is_file():
+            return folder / path
+    raise FileNotFoundError(f"{path}: not in {here} nor in any folder above it; give its "
+                            "full path, as the assignment command printed it")
+
+
 def load_module_file(path, name=None):
-    """Import a module from a file path (a skeleton, or a student's module)."""
-    path = Path(path).resolve()
+    """Import a module from a file path (a skeleton, or a student's module).
+
+    A relative ``path`` is looked for in the working directory, then in the folders above
+    it (:func:`find_file`); the module's ``__file__`` says which file was loaded.
+    """
+    path = find_file(path).resolve()
     spec = importlib.util.spec_from_file_location(name or path.stem, path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
