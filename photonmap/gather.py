@@ -78,6 +78,10 @@ def irradiance_estimate(photon_map, position, normal, *, k, max_radius, filter="
                         normal_cos=DEFAULT_NORMAL_COS, workers=-1):
     """Photon flux density E(x) ~ sum_p w_p dPhi_p / (pi r^2) at arrays of points.
 
+    The photons are the k nearest within ``max_radius`` (the map's look-up,
+    :meth:`store.PhotonMap.nearest`); r is the distance to the k-th, or ``max_radius``
+    where fewer were found.
+
     Parameters
     ----------
     photon_map : store.PhotonMap
@@ -107,11 +111,8 @@ def irradiance_estimate(photon_map, position, normal, *, k, max_radius, filter="
 
     for start in range(0, n, QUERY_BATCH):
         stop = min(start + QUERY_BATCH, n)
-        distance, index = photon_map.tree.query(position[start:stop], k=k,
-                                                distance_upper_bound=max_radius,
-                                                workers=workers)
-        distance = distance.reshape(stop - start, k)
-        index = index.reshape(stop - start, k)
+        distance, index = photon_map.nearest(position[start:stop], k, max_radius,
+                                             workers=workers)
         found = index < len(photon_map)                           # (b, k)
         safe = np.where(found, index, 0)
         # The disc: out to the k-th photon, or the whole max_radius if fewer were found

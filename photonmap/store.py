@@ -24,12 +24,19 @@ the tree) and holds the whole to this table. Jensen's photon is 20 bytes (float3
 position, RGBE power, two bytes of direction, a 2-byte kd-tree flag);
 ``benchmarks/memory.py`` measures ten million photons of ours.
 
+What a photon caches, and where (:func:`cache_photons`, called by the photon pass at
+every bounce): where it struck, its direction of flight as it arrived and the power it
+arrived with, with the shading normal on the side it came from (for the radiance
+estimate's normal test), its bounce count and its path type. The nearest-neighbour
+look-up (:meth:`PhotonMap.nearest`) finds the k nearest photons within a radius, as the
+radiance estimate (2C) asks for them.
+
 Beyond the lecture: the slides cache a photon "wherever energy is absorbed"; like Jensen,
 this code caches one at *every* hit on a surface with a diffuse part, before the roulette
-decides its fate, with the power that arrived (:func:`scatter.trace_photons`): the
-incident flux the radiance estimate needs, direct light included. The slides ask for
-"fast insertion"; this map is never inserted into: its kd-tree is built once, over all
-the photons, when the pass is over, and only look-ups are fast.
+decides its fate, with the power that arrived: the incident flux the radiance estimate
+needs, direct light included. The slides ask for "fast insertion"; this map is never
+inserted into: its kd-tree is built once, over all the photons, when the pass is over,
+and only look-ups are fast.
 """
 
 from dataclasses import dataclass
@@ -37,10 +44,13 @@ from pathlib import Path
 
 import numpy as np
 
+from .support.sampling import take
+
 FIELDS = ("position", "direction", "power", "normal", "bounces", "path")
 SAVED = ("position", "direction_code", "power", "normal_code", "bounces", "path")
 UNIT_CODE = 127.0      # a unit vector's components as signed bytes: round(127 v)
 LEAF_SIZE = 64         # photons per kd-tree leaf: fewer nodes, and no slower at k ~ 100
+MAX_BOUNCE_COUNT = 255                      # bounce counts are stored as uint8, saturated
 
 
 # The photon pass's records
@@ -102,9 +112,44 @@ def as_index(mask):
     return np.flatnonzero(mask) if mask.dtype == bool else mask
 
 
-# Unit vectors in three bytes
+# What a photon caches: the slide's location, direction and energy
 
 # Assignment 1C.1
+def cache_photons(hits, facing, direction, power, path, bounce, is_diffuse):
+    """The photons of one bounce that the map caches, and what it caches of each.
+
+    A photon is cached where it struck a surface with a diffuse part, before the
+    roulette decides its fate: its location (the hit point), its direction of flight as
+    it arrived and its energy (the power it arrived with), with the shading normal on the
+    side it came from, its bounce count (saturated at 255) and its path type.
+
+    Parameters
+    ----------
+    hits : support.trace.Hits, where the photons struck (``hits.hit`` False: nothing)
+    facing : (shading, geometric) normals at the hits, (n, 3) each, turned to the side the
+        photons came from (:meth:`Hits.facing`)
+    direction : (n, 3) float64, each photon's direction of flight as it arrived (unit)
+    power : (n, 3) float64, the flux it arrived with [W]
+    path : (n,) uint8, its path type so far: DIRECT, CAUSTIC or INDIRECT
+    bounce : int, the surface hits before this one (0: straight from the light)
+    is_diffuse : (M,) bool, the materials with a diffuse part (``Scene.is_diffuse``)
+
+    Returns
+    -------
+    cached : (s,) int64, the rows of the photons cached, in order
+    records : PhotonRecords of those s photons
+    """
+    material = np.where(hits.hit, hits.material, 0)
+    cached = np.flatnonzero(hits.hit & np.take(is_diffuse, material))
+    bounces = np.full(len(cached), min(bounce, MAX_BOUNCE_COUNT), np.uint8)
+    records = PhotonRecords(take(hits.position, cached), take(direction, cached),
+                            take(power, cached), take(facing[0], cached), bounces,
+                            np.take(path, cached))
+    return cached, records
+
+
+# Unit vectors in three bytes
+
 def encode_unit(vector):
     """(n, 3) unit vectors as (n, 3) int8 codes ``round(127 v)``."""
     code = UNIT_CODE * np.asarray(vector, dtype=np.float64).reshape(-1, 3)
@@ -113,7 +158,6 @@ def encode_unit(vector):
     return code.astype(np.int8)
 
 
-# Assignment 1C.2
 def decode_unit(code):
     """(..., 3) int8 codes back to float32 unit vectors ``c / |c|`` (error < 0.5 degree)."""
     vector = code.astype(np.float32)
@@ -222,6 +266,31 @@ class PhotonMap:
         reads irradiance off texels never needs one); None for an empty map."""
         return self.build_tree().kd_tree
 
+    # Assignment 1C.2
+    def nearest(self, position, k, max_radius, *, workers=-1):
+        """The k nearest photons within ``max_radius`` of each point, nearest first.
+
+        Parameters
+        ----------
+        position : (n, 3) float64, the query points [m]
+        k : int, photons per point
+        max_radius : float, the farthest a photon may lie from its point [m]
+        workers : int, threads for the kd-tree (-1: all cores)
+
+        Returns
+        -------
+        distance : (n, k) float64, the photons' distances from the point [m], ascending;
+            inf where fewer than k photons lie within ``max_radius``
+        index : (n, k) int64, the photons' rows in the map; ``len(self)`` where none was
+            found (SciPy's ``cKDTree.query`` says "not found" the same way)
+        """
+        n = len(position)
+        if len(self) == 0 or k <= 0:
+            return np.full((n, max(k, 0)), np.inf), np.full((n, max(k, 0)), len(self))
+        distance, index = self.tree.query(position, k=k, distance_upper_bound=max_radius,
+                                          workers=workers)
+        return distance.reshape(n, k), index.reshape(n, k)
+
     @staticmethod
     def from_records(records, mask=None):
         """Pack scattered photons (scatter.PhotonRecords) into a map; ``mask`` picks rows."""
@@ -261,7 +330,6 @@ class PhotonMap:
             return PhotonMap(*(data[names[name]] for name in FIELDS))
 
 
-# Assignment 1C.3
 def pack_records(records, mask=None):
     """Records packed as the map keeps them; ``mask`` (boolean or index array) picks rows.
 
@@ -277,7 +345,6 @@ def pack_records(records, mask=None):
                      records.path.astype(np.uint8))
 
 
-# Assignment 1C.4
 def build_tree(position):
     """A ``scipy.spatial.cKDTree`` over (n, 3) float64 positions, sharing their array;
     None if empty. SciPy's spatial module is imported here, where a tree is first needed

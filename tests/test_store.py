@@ -1,9 +1,12 @@
-"""The photon map: arrays and kd-tree, bytes per photon, .npz round trip, and the tree's
-neighbours against a brute-force distance matrix."""
+"""The photon map, step 1C: the checks of photonmap/checks/store.py, each on the one
+function it grades (what a photon caches, and the nearest-neighbour look-up against a
+brute-force distance matrix), and the map's plumbing, handed out written: the arrays read
+back, a mask, the bytes per photon, the .npz round trip."""
 
 import numpy as np
 import pytest
 
+from photonmap.checks.grading import check_id, checks_of
 from photonmap.scatter import PhotonRecords
 from photonmap.store import SAVED
 
@@ -25,7 +28,12 @@ def store(impl):
     return impl("store")
 
 
-@pytest.mark.assignment("1C.1", "1C.2", "1C.3", "1C.4")
+@pytest.mark.parametrize("check", checks_of("store"), ids=check_id)
+def test_each_function_alone(check, submission):
+    """``python -m photonmap check store FILE`` runs the same checks on the same hybrids."""
+    submission("store").run(check)
+
+
 def test_map_holds_what_was_recorded(store):
     # Packed as the map likes (positions in the tree, unit vectors in a few bytes), but
     # read back as (n, 3) arrays: positions to float32 precision or better, directions
@@ -46,7 +54,6 @@ def test_map_holds_what_was_recorded(store):
     assert np.allclose(photon_map.total_power, records.power.sum(axis=0), rtol=1e-5)
 
 
-@pytest.mark.assignment("1C.1", "1C.3", "1C.4")
 def test_a_mask_selects_photons(store):
     records = random_records(1000)
     indirect = records.bounces >= 1
@@ -55,7 +62,6 @@ def test_a_mask_selects_photons(store):
     assert np.all(photon_map.bounces >= 1)
 
 
-@pytest.mark.assignment("1C.4")
 def test_bytes_per_photon_are_what_the_docstring_states(store):
     """store.py's table: 55 to 62 bytes a photon, measured for the Cornell box's photons.
     The arrays are counted by NumPy; the kd-tree's nodes, which SciPy does not show, by
@@ -81,7 +87,6 @@ def test_bytes_per_photon_are_what_the_docstring_states(store):
     assert 55.0 <= arrays + tree + nodes <= 62.0, (arrays, tree, nodes)
 
 
-@pytest.mark.assignment("1C.1", "1C.2", "1C.3", "1C.4")
 def test_save_and_load_round_trip(store, tmp_path):
     photon_map = store.PhotonMap.from_records(random_records(777))
     path = tmp_path / "map.npz"
@@ -91,17 +96,3 @@ def test_save_and_load_round_trip(store, tmp_path):
         assert np.array_equal(getattr(loaded, name), getattr(photon_map, name))
     distance, index = loaded.tree.query([0.5, 0.5, 0.5], k=3)
     assert np.all(np.diff(distance) >= 0)
-
-
-@pytest.mark.assignment("1C.1", "1C.3", "1C.4")
-def test_tree_neighbours_match_brute_force(store):
-    photon_map = store.PhotonMap.from_records(random_records(3000, seed=1))
-    rng = np.random.default_rng(2)
-    query = rng.random((50, 3))
-    k = 20
-    distance, index = photon_map.tree.query(query, k=k)
-    position = photon_map.position.astype(np.float64)
-    matrix = np.linalg.norm(query[:, None, :] - position[None, :, :], axis=2)   # (50, 3000)
-    brute = np.sort(matrix, axis=1)[:, :k]
-    assert np.allclose(distance, brute, rtol=1e-12)
-    assert np.allclose(np.take_along_axis(matrix, index, axis=1), brute, rtol=1e-12)
