@@ -17,16 +17,18 @@ surface is exactly ``rho * Phi``: Russian roulette keeps the estimate unbiased w
 number of photons, not their power, goes down.
 
 At every hit on a surface with a diffuse part, before the roulette, the photon is
-recorded with the power that arrived (:mod:`store`, 1C, says why), the number of bounces
-before it (0: from the light) and its path type: ``DIRECT`` (L D), ``CAUSTIC`` (L S+ D,
-every bounce specular) or ``INDIRECT``; the caustic map (2D) keeps aimed ``CAUSTIC`` ones.
+recorded with the power that arrived (:func:`store.cache_photons`, 1C, says what is
+cached), the number of bounces before it (0: from the light) and its path type:
+``DIRECT`` (L D), ``CAUSTIC`` (L S+ D, every bounce specular) or ``INDIRECT``; the caustic
+map (2D) keeps aimed ``CAUSTIC`` ones. The records are kept, and put in photon order, by
+:class:`PassLog`, which counts the outcomes too: bookkeeping, handed out written.
 
 Smooth normals: a diffuse bounce is cosine-weighted about the *shading* normal, turned
 back above the facet where it would go through it (:func:`support.sampling.diffuse_bounce`),
 and the photon carries ``Phi rho_d / P_d`` without the adjoint factor
 ``|w_o.n_s| |w_i.n_g| / (|w_o.n_g| |w_i.n_s|)`` of Veach's thesis (1997, section 5.3). Power
 is then conserved exactly (a closed smooth-normal room stores ``Phi / (1 - rho)``,
-``tests/test_scatter.py``); the density differs from the exact adjoint's by terms of the
+``photonmap/checks/scatter.py``); the density differs from the exact adjoint's by terms of the
 order of the angle between n_s and n_g. A bounce cap ends the paths still alive after
 ``max_bounces`` hits and reports the power they carried (:attr:`ScatterStats.cut_power`).
 Random numbers, per bounce: one per photon (roulette), two per diffuse survivor, one per
@@ -41,7 +43,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .store import PhotonRecords
+from .store import PhotonRecords, cache_photons
 from .support.optics import dielectric_interface, mirror_direction
 from .support.sampling import channel_max, diffuse_bounce, take
 from .support.trace import offset_origin
@@ -53,7 +55,6 @@ PATH_NAMES = {DIRECT: "direct (L D)", CAUSTIC: "caustic (L S+ D)",
               INDIRECT: "indirect (L ..D D)"}
 DIFFUSE, SPECULAR, REFRACTED, ABSORBED, ESCAPED = range(5)   # what happens at a hit
 DEFAULT_MAX_BOUNCES = 256
-MAX_BOUNCE_COUNT = 255                      # bounce counts are stored as uint8, saturated
 
 
 @dataclass(frozen=True)
@@ -181,13 +182,10 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
     # rho_d, rho_s, rho_t of each material; a part no material has is left out (P = 0)
     parts = [table if np.any(table > 0.0) else None
              for table in (scene.diffuse, scene.specular, scene.transmission)]
-    tally = np.zeros(5, dtype=np.int64)         # photons per outcome: DIFFUSE ... ESCAPED
-    escaped_power = np.zeros(3)
-    first_specular = 0
     flight = Flight(photons.position, photons.direction, photons.power,
                     np.full(len(photons), DIRECT, dtype=np.uint8),
                     np.arange(len(photons), dtype=np.int64))
-    log = RecordLog()
+    log = PassLog()
     for bounce in range(max_bounces):
         if len(flight) == 0:
             break
@@ -195,78 +193,97 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
         material = np.where(hits.hit, hits.material, 0)
         facing = hits.facing(flight.direction)           # (shading, geometric) normals
 
-        # A record at every hit on a surface with a diffuse part (1C)
-        stored = np.flatnonzero(np.take(scene.is_diffuse, material) & hits.hit)
-        log.add(hits.position, flight, facing[0], bounce, stored)
+        # A record at every hit on a surface with a diffuse part, before the roulette (1C)
+        cached, records = cache_photons(hits, facing, flight.direction, flight.power,
+                                        flight.path, bounce, scene.is_diffuse)
+        log.add(records, np.take(flight.photon, cached))
 
         # Russian roulette: absorbed, reflected or refracted (or escaped: no hit)
         reflectances = [None if table is None else take(table, material) for table in parts]
         probabilities = roulette_probabilities(flight.power, *reflectances)
         outcome = roulette(*probabilities, rng.random(len(flight)))
-        escaped = np.flatnonzero(~hits.hit)
-        outcome[escaped] = ESCAPED
-        counts = np.bincount(outcome, minlength=5)
-        tally += counts
-        escaped_power += take(flight.power, escaped).sum(axis=0)
-        if bounce == 0:
-            first_specular = int(counts[SPECULAR] + counts[REFRACTED])
+        outcome[~hits.hit] = ESCAPED
+        log.count(outcome, flight.power, bounce)
         flight = scatter_survivors(scene, tracer, hits, facing, material, flight, outcome,
                                    probabilities, rng=rng)
-
-    records = log.records()
-    stats = ScatterStats(
-        emitted=len(photons), emitted_power=photons.power.sum(axis=0), stored=len(records),
-        diffuse=int(tally[DIFFUSE]), specular=int(tally[SPECULAR]),
-        refracted=int(tally[REFRACTED]), absorbed=int(tally[ABSORBED]),
-        first_specular=first_specular, escaped=int(tally[ESCAPED]),
-        escaped_power=escaped_power, cut=len(flight), cut_power=flight.power.sum(axis=0),
-        max_bounces=max_bounces)
-    return records, stats
+    return log.records(), log.stats(photons, flight, max_bounces)
 
 
-class RecordLog:
-    """The records of a photon pass, bounce by bounce, and in photon order at the end.
+class PassLog:
+    """What a photon pass keeps as it goes: bookkeeping, handed out written.
 
-    Bookkeeping, handed out written: each bounce's arrays are kept whole (nothing is
-    copied per bounce) with the rows that are stored, and the stored rows are taken once,
-    at the end, each photon's records together in the order it made them.
+    Each bounce's cached records are kept with their photons' numbers and put in order
+    once, at the end: each photon's records together, in the order it made them. The
+    outcomes of the roulette are counted, with the power that escaped.
     """
 
     def __init__(self):
-        self.bounces = []          # PhotonRecords of every row of each bounce
-        self.rows = []             # (s,) int64, the stored rows, counted over all bounces
-        self.photons = []          # (s,) int64, their photons
-        self.first_row = 0
+        self.parts = []            # PhotonRecords cached at each bounce
+        self.photons = []          # (s,) int64, their photons' rows in the emitted photons
+        self.tally = np.zeros(5, dtype=np.int64)     # photons per outcome: DIFFUSE ... ESCAPED
+        self.escaped_power = np.zeros(3)
+        self.first_specular = 0
 
-    def add(self, position, flight, normal, bounce, stored):
-        """The hits of one bounce: ``position`` (n, 3) of the photons of ``flight``, with
-        the unit ``normal`` (n, 3) on their side; ``stored`` (s,) the rows to keep."""
-        count = np.full(len(flight), min(bounce, MAX_BOUNCE_COUNT), np.uint8)
-        self.bounces.append(PhotonRecords(position, flight.direction, flight.power, normal,
-                                          count, flight.path))
-        self.rows.append(stored + self.first_row)
-        self.photons.append(np.take(flight.photon, stored))
-        self.first_row += len(flight)
+    def add(self, records, photon):
+        """One bounce's cached ``records``, of the photons ``photon`` (s,) int64."""
+        self.parts.append(records)
+        self.photons.append(photon)
+
+    def count(self, outcome, power, bounce):
+        """One bounce's ``outcome`` (n,) (ESCAPED where nothing was hit) of photons of
+        ``power`` (n, 3)."""
+        counts = np.bincount(outcome, minlength=5)
+        self.tally += counts
+        self.escaped_power += take(power, np.flatnonzero(outcome == ESCAPED)).sum(axis=0)
+        if bounce == 0:
+            self.first_specular = int(counts[SPECULAR] + counts[REFRACTED])
 
     def records(self):
-        """PhotonRecords of the stored rows, sorted by photon, then by bounce."""
-        if not self.bounces:
+        """PhotonRecords of the cached photons, sorted by photon, then by bounce."""
+        if not self.parts:
             return PhotonRecords.concatenate([])
         order = np.argsort(np.concatenate(self.photons), kind="stable")
-        rows = np.take(np.concatenate(self.rows), order)
-        return PhotonRecords.concatenate(self.bounces, rows)
+        return PhotonRecords.concatenate(self.parts, order)
+
+    def stats(self, photons, flight, max_bounces):
+        """The pass's ScatterStats: ``photons`` emitted, ``flight`` those the cap ended."""
+        return ScatterStats(
+            emitted=len(photons), emitted_power=photons.power.sum(axis=0),
+            stored=sum(len(part) for part in self.parts),
+            diffuse=int(self.tally[DIFFUSE]), specular=int(self.tally[SPECULAR]),
+            refracted=int(self.tally[REFRACTED]), absorbed=int(self.tally[ABSORBED]),
+            first_specular=self.first_specular, escaped=int(self.tally[ESCAPED]),
+            escaped_power=self.escaped_power, cut=len(flight),
+            cut_power=flight.power.sum(axis=0), max_bounces=max_bounces)
 
 
-# Assignment 1B.5
-def scatter_survivors(scene, tracer, hits, facing, material, flight, outcome, probabilities,
-                      *, rng):
-    """The photons that go on (a :class:`Flight`): their new direction, power and path,
-    leaving the hit.
+@dataclass(frozen=True)
+class Survivors:
+    """The photons the roulette kept, grouped by outcome (:func:`group_survivors`).
 
-    The survivors are gathered in the order of their outcome (``roulette``), so that the
-    diffuse, the specular and the refracted ones are each one slice of the arrays. A
-    diffuse bounce leaves about the ``facing`` normals (shading, geometric: turned to the
-    side the photon came from); a mirror or a dielectric turns the hit's own normals.
+    Attributes
+    ----------
+    order : (m,) int64, their rows in the bounce's arrays: the diffuse ones, then the
+        specular, then the refracted
+    lobes : dict, {DIFFUSE: slice, SPECULAR: slice, REFRACTED: slice} of ``order``
+    material : (m,) int64, the material each one hit
+    probability : (m,) float64, P_x of its outcome
+    reflectance : (m, 3) float64, rho_x of its outcome
+    """
+
+    order: np.ndarray
+    lobes: dict
+    material: np.ndarray
+    probability: np.ndarray
+    reflectance: np.ndarray
+
+
+def group_survivors(scene, material, outcome, probabilities):
+    """The survivors of one bounce's roulette, grouped by outcome, with the P_x and rho_x
+    of each one's outcome: bookkeeping, handed out written.
+
+    ``material`` (n,) int64 and ``outcome`` (n,) are the bounce's, ``probabilities`` its
+    (p_d, p_s, p_t), (n,) each. Returns :class:`Survivors`.
     """
     counts = np.bincount(outcome, minlength=5)
     order = np.argsort(outcome, kind="stable")[:counts[:ABSORBED].sum()]
@@ -278,21 +295,38 @@ def scatter_survivors(scene, tracer, hits, facing, material, flight, outcome, pr
     probability = np.concatenate([np.take(probabilities[lobe], order[lobes[lobe]])
                                   for lobe in lobes])
     reflectance = np.concatenate([take(tables[lobe], material[lobes[lobe]]) for lobe in lobes])
+    return Survivors(order, lobes, material, probability, reflectance)
+
+
+# Assignment 1B.5
+def scatter_survivors(scene, tracer, hits, facing, material, flight, outcome, probabilities,
+                      *, rng):
+    """The photons that go on (a :class:`Flight`): their new direction, power and path,
+    leaving the hit.
+
+    The survivors come grouped by outcome (:func:`group_survivors`), so that the diffuse,
+    the specular and the refracted ones are each one slice of the arrays. A diffuse
+    bounce leaves about the ``facing`` normals (shading, geometric: turned to the side the
+    photon came from); a mirror or a dielectric turns the hit's own normals. Random
+    numbers: two per diffuse survivor, then one per refracted one.
+    """
+    survivors = group_survivors(scene, material, outcome, probabilities)
+    order = survivors.order
     # the hit points become the new rays' origins, moved off the surface lobe by lobe
     origin = take(hits.position, order)
     leaving = np.empty_like(origin)
     # Diffuse: a cosine-weighted direction about the shading normal, on the arriving side,
     # leaving from that side of the facet (the bounce keeps w . n_g >= 0)
-    k = lobes[DIFFUSE]
+    k = survivors.lobes[DIFFUSE]
     shading = take(facing[0], order[k])
     geometric = take(facing[1], order[k])
-    leaving[k] = diffuse_bounce(shading, geometric, rng.random((d, 2)))
+    leaving[k] = diffuse_bounce(shading, geometric, rng.random((len(geometric), 2)))
     origin[k] += tracer.epsilon * geometric       # the step off the surface, epsilon n_g
     # Specular and refracted: a mirror (about the smooth normal, kept above the surface),
     # or a dielectric that reflects or refracts by the Fresnel equations
     for lobe in (SPECULAR, REFRACTED):
-        k = lobes[lobe]
-        if counts[lobe] == 0:
+        k = survivors.lobes[lobe]
+        if k.stop == k.start:
             continue
         arriving = take(flight.direction, order[k])
         shading = take(hits.shading_normal, order[k])
@@ -300,15 +334,17 @@ def scatter_survivors(scene, tracer, hits, facing, material, flight, outcome, pr
         if lobe == SPECULAR:
             leaving[k] = mirror_direction(arriving, shading, geometric)
         else:
-            ior = np.take(scene.ior, material[k])
+            ior = np.take(scene.ior, survivors.material[k])
             leaving[k] = dielectric_bounce(arriving, shading, geometric, ior,
-                                           rng.random(counts[lobe]))
+                                           rng.random(len(arriving)))
         origin[k] = offset_origin(origin[k], geometric, leaving[k], tracer.epsilon)
     # The path type of the photons that go on: a diffuse bounce makes it INDIRECT
     path = np.take(flight.path, order)
+    d = survivors.lobes[DIFFUSE].stop
     path[:d] = INDIRECT
     path[d:] = np.where(path[d:] == INDIRECT, INDIRECT, CAUSTIC)
-    power = survivor_power(take(flight.power, order), reflectance, probability)
+    power = survivor_power(take(flight.power, order), survivors.reflectance,
+                           survivors.probability)
     return Flight(origin, leaving, power, path, np.take(flight.photon, order))
 
 

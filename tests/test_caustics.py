@@ -16,12 +16,12 @@ import pytest
 from scipy import stats
 
 from photonmap import passes
-from photonmap.checks.caustics import (ball_and_screen, cap_intersection,
-                                       parallel_photons_onto_the_ball,
-                                       two_spheres_under_a_point_light)
+from photonmap.checks.scenes import (ball_and_screen, cap_intersection,
+                                     parallel_photons_onto_the_ball,
+                                     two_spheres_under_a_point_light)
 from photonmap.checks.grading import check_id, checks_of
 from photonmap.render import RenderSettings, render
-from photonmap.scene import load_scene, scene_from_dict
+from photonmap.scene import load_scene
 from photonmap.support.trace import RayTracer
 
 pytestmark = pytest.mark.step_2D     # the lecture's step 2D (pytest -m step_2D)

@@ -22,7 +22,8 @@ PACKAGE = Path(__file__).resolve().parent.parent / "photonmap"
 # Top first; a module is in the first layer whose pattern matches its dotted name
 LAYERS = [
     ("command line", ["photonmap.__main__", "photonmap.commands"]),
-    ("measuring and teaching", ["photonmap.measure*", "photonmap.teach*"]),
+    ("measuring and teaching", ["photonmap.measure*", "photonmap.teach*",
+                                "photonmap.checks*"]),
     ("render", ["photonmap", "photonmap.render", "photonmap.plan", "photonmap.settings",
                 "photonmap.passes", "photonmap.diffuse"]),
     ("the steps", ["photonmap.emit", "photonmap.scatter", "photonmap.store",

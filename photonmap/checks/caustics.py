@@ -23,40 +23,8 @@ from photonmap.support.sampling import sample_uniform_cone, to_world
 from photonmap.support.trace import RayTracer
 
 from .grading import expect, expect_close, expect_shape, grades
-
-
-def two_spheres_under_a_point_light():
-    # The two spheres overlap as seen from the light, so a direction can lie in both
-    # cones: the mixture density matters.
-    return scene_from_dict({
-        "camera": {"position": [0, 1, 3], "look_at": [0, 0, 0], "fov": 40, "width": 8,
-                   "height": 8},
-        "materials": {"floor": {"diffuse": 0.7}, "mirror": {"specular": 0.9},
-                      "glass": {"transmission": 1.0, "ior": 1.5}},
-        "shapes": [{"type": "rectangle", "material": "floor", "scale": 3,
-                    "rotate": {"axis": "x", "degrees": -90}},
-                   {"type": "sphere", "material": "mirror", "center": [-0.15, 0.4, 0],
-                    "radius": 0.2, "subdivisions": 4},
-                   {"type": "sphere", "material": "glass", "center": [0.2, 0.45, 0.05],
-                    "radius": 0.2, "subdivisions": 4}],
-        "lights": [{"type": "point", "position": [0, 1.3, 0], "intensity": 2.0}],
-    })
-
-
-def cap_intersection(a, b, gamma):
-    """Solid angle of the intersection of two spherical caps of angular radii a and b
-    whose centres are gamma apart, |a - b| < gamma < a + b (Tovchigrechko and Vakser,
-    2001; checked against the ring integral int_0^a 2 phi_0(t) sin t dt to 1e-12 in
-    tests/test_caustics.py)."""
-    ca = np.cos(a)
-    cb = np.cos(b)
-    cg = np.cos(gamma)
-    sa = np.sin(a)
-    sb = np.sin(b)
-    sg = np.sin(gamma)
-    return 2 * (np.pi - np.arccos((cg - ca * cb) / (sa * sb))
-                - ca * np.arccos((cb - cg * ca) / (sg * sa))
-                - cb * np.arccos((ca - cg * cb) / (sg * sb)))
+from .scenes import (ball_and_screen, cap_intersection, parallel_photons_onto_the_ball,
+                     point_light_at_the_origin, two_spheres_under_a_point_light, write_ring)
 
 
 def overlapping_targets(step):
@@ -71,59 +39,10 @@ def overlapping_targets(step):
     return [first, second], (alpha, beta, gamma)
 
 
-def point_light_at_the_origin(intensity=(1.0, 2.0, 3.0)):
-    return scene_from_dict({
-        "camera": {"position": [0, 0, -1], "look_at": [0, 0, 0], "fov": 40, "width": 4,
-                   "height": 4},
-        "materials": {"floor": {"diffuse": 0.5}},
-        "shapes": [{"type": "rectangle", "material": "floor", "translate": [0, 0, 5]}],
-        "lights": [{"type": "point", "position": [0, 0, 0], "intensity": list(intensity)}],
-    }).point_lights[0]
-
-
 def caustic_records(scene, photons, rng):
     """The L S+ D records of ``photons``, traced by the photon pass (the caustic map's)."""
     records, _ = scatter.trace_photons(scene, RayTracer(scene, workers=2), photons, rng=rng)
     return records.select(records.path == scatter.CAUSTIC)
-
-
-def ball_and_screen(distance):
-    return scene_from_dict({
-        "camera": {"position": [0, 0, 5], "look_at": [0, 0, 0], "fov": 30, "width": 4,
-                   "height": 4},
-        "materials": {"glass": {"transmission": 1.0, "ior": 1.5},
-                      "screen": {"diffuse": 1.0}},
-        "shapes": [{"type": "sphere", "radius": 1, "material": "glass", "subdivisions": 5},
-                   {"type": "rectangle", "material": "screen", "translate": [0, 0, -distance],
-                    "scale": 3}],
-        "lights": [{"type": "point", "position": [0, 0, 4], "intensity": 1}],
-    })
-
-
-def parallel_photons_onto_the_ball(n, rng):
-    """Photons along -z, uniform over the ball's disc, irradiance 1 W/m^2."""
-    radius = np.sqrt(rng.random(n))
-    angle = 2 * np.pi * rng.random(n)
-    position = np.stack([radius * np.cos(angle), radius * np.sin(angle), np.full(n, 2.0)],
-                        axis=1)
-    direction = np.tile([0.0, 0.0, -1.0], (n, 1))
-    return Photons(position, direction, np.full((n, 3), np.pi / n))
-
-
-def write_ring(path, radius, height, segments=360):
-    """An open cylinder of ``radius`` about the y axis, normals towards the axis."""
-    angle = 2 * np.pi * np.arange(segments) / segments
-    lines = []
-    for y in (0.0, height):
-        lines += [f"v {radius * np.cos(a):.9f} {y:.9f} {radius * np.sin(a):.9f}"
-                  for a in angle]
-    lines += [f"vn {-np.cos(a):.9f} 0 {-np.sin(a):.9f}" for a in angle]
-    for i in range(segments):
-        j = (i + 1) % segments
-        lines.append(f"f {i + 1}//{i + 1} {j + 1}//{j + 1} {segments + j + 1}//{j + 1}")
-        lines.append(f"f {i + 1}//{i + 1} {segments + j + 1}//{j + 1} "
-                     f"{segments + i + 1}//{i + 1}")
-    path.write_text("\n".join(lines) + "\n")
 
 
 # 2D.1 cone_towards: the cone of directions that holds a sphere

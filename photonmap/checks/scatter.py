@@ -9,100 +9,18 @@ geometric: mean 1/(1 - rho), variance rho/(1 - rho)^2, so the stored power of N 
 mean Phi/(1 - rho) and standard deviation Phi sqrt(rho/N)/(1 - rho). With a bounce cap B
 the mean is Phi (1 - rho^B)/(1 - rho) and the cut power has mean Phi rho^B.
 
-Fresnel's equations for unpolarised light at a dielectric (eta = n_1 / n_2, Snell's law
-sin(theta_t) = eta sin(theta_i)):
-r_s = (eta cos(theta_i) - cos(theta_t)) / (eta cos(theta_i) + cos(theta_t)),
-r_p = (cos(theta_i) - eta cos(theta_t)) / (cos(theta_i) + eta cos(theta_t)),
-F = (r_s^2 + r_p^2) / 2, and F = 1 beyond the critical angle.
+Glass is checked against Snell's law and Fresnel's equations (:func:`scenes.fresnel`).
 """
 
 import numpy as np
 
-from photonmap.emit import Photons, emit_photons
-from photonmap.scene import scene_from_dict
 from photonmap.support.trace import RayTracer
 
 from .grading import (expect, expect_chi_square, expect_close, expect_equal, expect_shape,
                       expect_within_sigma, grades)
-
-OUTCOMES = ("diffuse", "specular", "refracted", "absorbed")
-
-
-def closed_box(reflectance):
-    return scene_from_dict({
-        "camera": {"position": [0, 0, 0.5], "look_at": [0, 0, 0], "fov": 60,
-                   "width": 8, "height": 8},
-        "materials": {"wall": {"diffuse": reflectance}},
-        "shapes": [{"type": "cube", "material": "wall"}],
-        "lights": [{"type": "point", "position": [0.1, 0.2, -0.3], "intensity": [1, 1, 1]}],
-    })
-
-
-def shoot(step, scene, n, seed, max_bounces=1000):
-    """``n`` photons from the scene's lights (the reference emit), traced by ``step``."""
-    tracer = RayTracer(scene, workers=1)
-    rng = np.random.default_rng(seed)
-    photons = emit_photons(scene, n, rng=rng)
-    return step.trace_photons(scene, tracer, photons, rng=rng, max_bounces=max_bounces)
-
-
-def floor_of(material):
-    """A 200 m floor of ``material`` (a table of the scene format) under a point light."""
-    return scene_from_dict({
-        "camera": {"position": [0, 3, 0], "look_at": [0, 0, 0], "up": [0, 0, 1], "fov": 30,
-                   "width": 4, "height": 4},
-        "materials": {"floor": material},
-        "shapes": [{"type": "rectangle", "material": "floor", "scale": 100,
-                    "rotate": {"axis": "x", "degrees": -90}}],
-        "lights": [{"type": "point", "position": [0, 1, 0], "intensity": 1}],
-    })
-
-
-def photons_down(n, seed=20):
-    """``n`` photons from (0, 1, 0) down onto the floor, within 6 degrees of -y."""
-    rng = np.random.default_rng(seed)
-    direction = np.zeros((n, 3))
-    direction[:, 1] = -1.0
-    direction[:, 0] = rng.uniform(-0.1, 0.1, n)
-    direction /= np.linalg.norm(direction, axis=1, keepdims=True)
-    position = np.broadcast_to([0.0, 1.0, 0.0], (n, 3)).copy()
-    return Photons(position, direction, np.full((n, 3), 1.0 / n))
-
-
-MIXED = {"diffuse": 0.3, "specular": 0.2, "transmission": 0.4, "ior": 1.5}
-
-
-def first_hits_on_a_mixed_floor(step, n, seed=21):
-    """One bounce of ``n`` photons on a floor of p_d = 0.3, p_s = 0.2, p_t = 0.4."""
-    scene = floor_of(MIXED)
-    tracer = RayTracer(scene, workers=1)
-    return step.trace_photons(scene, tracer, photons_down(n), rng=np.random.default_rng(seed),
-                              max_bounces=1)
-
-
-def fresnel(cos_i, eta):
-    """Unpolarised Fresnel reflectance for rays at cos(theta_i) on a side of index ratio
-    eta = n_1 / n_2 (the module docstring's equations), and cos(theta_t)."""
-    sin_t2 = eta * eta * (1.0 - cos_i * cos_i)
-    if sin_t2 >= 1.0:
-        return 1.0, None
-    cos_t = np.sqrt(1.0 - sin_t2)
-    r_s = (eta * cos_i - cos_t) / (eta * cos_i + cos_t)
-    r_p = (cos_i - eta * cos_t) / (cos_i + eta * cos_t)
-    return (r_s * r_s + r_p * r_p) / 2.0, cos_t
-
-
-def smooth_low_poly_furnace(rho):
-    """A point light at the centre of an icosphere of 80 faces with smooth normals:
-    the shading normals are the sphere's (radial), up to 20 degrees off the facets'."""
-    return scene_from_dict({
-        "camera": {"position": [0, 0, 0], "look_at": [0, 0, -1], "fov": 60,
-                   "width": 4, "height": 4},
-        "materials": {"grey": {"diffuse": rho}},
-        "shapes": [{"type": "sphere", "material": "grey", "radius": 1.0,
-                    "subdivisions": 1}],
-        "lights": [{"type": "point", "position": [0.05, -0.1, 0.15], "intensity": 1.0}],
-    })
+from .scenes import (closed_box, first_hits_on_a_mixed_floor, floor_of, fresnel,
+                     glass_bounce, photons_down, shoot, smooth_low_poly_furnace,
+                     survivors_of_a_mixed_floor)
 
 
 # 1B.1 roulette_probabilities: Jensen's P_x = max(rho_x Phi) / max(Phi)
@@ -222,17 +140,6 @@ def check_coloured_walls_keep_each_channels_expected_power(step):
 
 # 1B.4 dielectric_bounce: reflected with probability F, refracted by Snell's law
 
-def glass_bounce(step, cos_i, from_inside, n, seed):
-    """``n`` photons at cos(theta_i) on glass of index 1.5 whose outward normal is +z,
-    arriving from outside (from above) or from inside (from below): (arriving, leaving)."""
-    sin_i = np.sqrt(1.0 - cos_i * cos_i)
-    arriving = np.tile([sin_i, 0.0, cos_i if from_inside else -cos_i], (n, 1))
-    normal = np.tile([0.0, 0.0, 1.0], (n, 1))
-    u = np.random.default_rng(seed).random(n)
-    leaving = step.dielectric_bounce(arriving, normal, normal, np.full(n, 1.5), u)
-    return arriving, np.asarray(leaving)
-
-
 @grades("1B.4")
 def check_snell_and_fresnel_from_outside_the_glass(step):
     # At normal incidence F = ((n - 1) / (n + 1))^2 = 0.04; at 60 degrees F = 0.0892 and
@@ -278,6 +185,118 @@ def check_snell_and_total_internal_reflection_from_inside_the_glass(step):
     arriving, leaving = glass_bounce(step, np.cos(np.radians(50.0)), True, 1000, seed=8)
     expect_close(leaving, arriving[0] * np.array([1.0, 1.0, -1.0]), "directions inside "
                  "glass at 50 degrees, beyond the critical angle (all reflected)", atol=1e-9)
+
+
+# 1B.5 scatter_survivors: the survivors' directions, power and path
+
+@grades("1B.5")
+def check_survivors_leave_by_their_outcome(step):
+    # 40,000 photons straight down (within 6 degrees) on a floor of p_d = 0.3, p_s = 0.2,
+    # p_t = 0.4 (glass of index 1.5), outcomes given in turn: the absorbed ones are gone;
+    # the others carry Phi rho / P of their outcome and leave off the surface, on the
+    # side they leave to: diffusely by the cosine law about the normal (chi-square of
+    # cos^2 in 10 bins), by the mirror, or by Fresnel's choice (reflected, or refracted
+    # by Snell's law); a diffuse bounce makes the path INDIRECT, a specular one CAUSTIC
+    # unless it was INDIRECT already.
+    n = 40_000
+    flight, hits, probabilities, outcome, survivors, tracer = survivors_of_a_mixed_floor(
+        step, n, seed=30)
+    row = np.asarray(survivors.photon)
+    expect_equal(np.sort(row), np.flatnonzero(outcome != 3), "the photons that go on: "
+                 "every one not absorbed, once")
+    kind = outcome[row]
+    power = np.asarray(survivors.power)
+    rho = np.array([0.3, 0.2, 0.4])[kind]
+    chance = np.choose(kind, [p[row] for p in probabilities])
+    expect_close(power, flight.power[row] * (rho / chance)[:, None], "the survivors' power, "
+                 "Phi rho / P of their outcome [W]", rtol=1e-12)
+    leaving = np.asarray(survivors.direction)
+    expect_close(np.linalg.norm(leaving, axis=1), 1.0, "length of the survivors' "
+                 "directions", atol=1e-9)
+    arriving = flight.direction[row]
+    mirror = arriving * np.array([1.0, -1.0, 1.0])               # the floor's normal is +y
+    diffuse = kind == 0
+    expect(np.all(leaving[diffuse, 1] > 0), "diffuse survivors: some leave into the floor")
+    expect_chi_square(np.bincount(np.minimum((leaving[diffuse, 1] ** 2 * 10).astype(int), 9),
+                                  minlength=10), None,
+                      "cos^2(theta) of the diffuse survivors' directions (uniform under the "
+                      "cosine law), in 10 bins")
+    expect_close(leaving[kind == 1], mirror[kind == 1], "the specular survivors' directions "
+                 "(the mirror direction)", atol=1e-9)
+    glass = kind == 2
+    reflected = leaving[glass, 1] > 0
+    expect_close(leaving[glass][reflected], mirror[glass][reflected], "refracted survivors "
+                 "that Fresnel's choice reflected: the mirror direction", atol=1e-9)
+    sin_i = np.hypot(arriving[glass][~reflected, 0], arriving[glass][~reflected, 2])
+    sin_t = np.hypot(leaving[glass][~reflected, 0], leaving[glass][~reflected, 2])
+    expect_close(sin_t, sin_i / 1.5, "sin(theta_t) of the survivors refracted into glass "
+                 "of index 1.5, sin(theta_i) / 1.5", atol=1e-9)
+    f = fresnel(-arriving[glass, 1], 1.0 / 1.5)[0]             # each photon's F
+    expect_within_sigma(reflected.sum(), f.sum(), np.sqrt(np.sum(f * (1 - f))),
+                        "refracted survivors that the glass reflects, the sum of their "
+                        "Fresnel F")
+    origin = np.asarray(survivors.origin)
+    step_off = origin - hits.position[row]
+    expect_close(np.linalg.norm(step_off, axis=1), tracer.epsilon, "how far the survivors "
+                 "start from the hit point [m]: the ray epsilon", rtol=1e-6)
+    expect(np.all(np.sign(step_off[:, 1]) == np.sign(leaving[:, 1])), "survivors that start "
+           "on the other side of the floor from the one they leave to")
+    expected_path = np.where(kind == 0, step.INDIRECT,
+                             np.where(flight.path[row] == step.INDIRECT, step.INDIRECT,
+                                      step.CAUSTIC))
+    expect_equal(np.asarray(survivors.path), expected_path, "the survivors' path types")
+
+
+@grades("1B.5")
+def check_the_survivors_draw_from_the_generator_passed_in(step):
+    # The same generator seed, the same survivors, bit for bit
+    one = survivors_of_a_mixed_floor(step, 3000, seed=31)[4]
+    two = survivors_of_a_mixed_floor(step, 3000, seed=31)[4]
+    for name in ("origin", "direction", "power", "path", "photon"):
+        expect_equal(getattr(one, name), getattr(two, name), f"survivors.{name} of two "
+                     "bounces with the same seed")
+
+
+@grades("1B.5")
+def check_shading_normals_keep_a_smooth_furnace_at_its_closed_form(step):
+    # 1B with smooth normals: diffuse bounces are cosine-weighted about the shading
+    # normal, kept above the facet, and carry Phi rho / P_d with no adjoint factor
+    # (Veach, section 5.3). No photon may then leave the closed polyhedron, and every
+    # stored photon carries exactly the emitted Phi / N (grey walls, white light:
+    # P_d = rho, Phi rho / P_d = Phi), so the stored power is Phi times the number of
+    # hits, whose mean is 1 / (1 - rho) and variance rho / (1 - rho)^2 per photon: within
+    # 4 standard errors of Phi / (1 - rho). The stored normals are the shading ones.
+    n = 40_000
+    for rho in (0.5, 0.8):
+        scene = smooth_low_poly_furnace(rho)
+        tracer = RayTracer(scene, workers=1)
+        expect(tracer.smooth.all(), "the check's furnace has smooth normals")
+        power = scene.point_lights[0].power[0]
+        records, stats = shoot(step, scene, n, seed=14)
+        expect_equal([stats.escaped, stats.cut], [0, 0], f"photons escaped and cut in a "
+                     f"closed smooth polyhedron of reflectance {rho}")
+        expect_close(records.power, power / n, "the stored photons' power, Phi / N of every "
+                     f"photon in a grey furnace of reflectance {rho} [W]", atol=0.0)
+        sigma = power * np.sqrt(rho / n) / (1 - rho)
+        expect_within_sigma(np.asarray(records.power).sum(axis=0), power / (1 - rho), sigma,
+                            f"stored power in a smooth furnace of reflectance {rho}, "
+                            "Phi / (1 - rho) [W]")
+        # per bounce: Phi rho^b reach the b-th hit (within 4 binomial standard errors)
+        for bounce in range(4):
+            arrived = np.sum(np.asarray(records.bounces) == bounce)
+            p = rho ** bounce
+            expect_within_sigma(arrived, n * p, np.sqrt(n * p * (1 - p)),
+                                f"photons that reach hit {bounce + 1} of {n}, N rho^{bounce}",
+                                slack=1e-9)
+        # the stored normal is the interpolated one: nearly radial, unlike the facets'
+        radial = records.position / np.linalg.norm(records.position, axis=1, keepdims=True)
+        hits = tracer.intersect(np.zeros((len(radial), 3)), radial)
+        facet_cos = np.abs(np.einsum("ij,ij->i", hits.geometric_normal, radial))
+        stored_cos = np.abs(np.einsum("ij,ij->i", records.normal, radial))
+        expect(facet_cos.min() < np.cos(np.radians(10)), "the check's furnace has facets "
+               "more than 10 degrees off the radial")
+        expect(np.all(stored_cos > facet_cos - 1e-9) and stored_cos.mean() > facet_cos.mean(),
+               "stored normals: not the shading (interpolated, nearly radial) ones")
 
 
 # 1B.6 trace_photons: the bounce loop
