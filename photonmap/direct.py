@@ -22,6 +22,11 @@ One rule for which points a light reaches, shared by the renderer and the path t
 arrived from, and the light must lie above the surface as it is (the geometric normal
 n_g) *and* as it is shaded (the shading normal n_s): ``n_g . w > 0`` and ``n_s . w > 0``,
 w the direction to the light; cos(theta_x) = n_s . w.
+
+The two functions are lesson 6's exercise (``python -m photonmap assignment direct``):
+the irradiance a sampled light point sends (:func:`light_sample_irradiance`, L6.1) and
+the shadow rays' sum (:func:`direct_light`, L6.2). Beyond the slides, they carry the
+lesson's number rather than a slide's step.
 """
 
 import numpy as np
@@ -31,6 +36,43 @@ from .support.sampling import channel_max, dot, take
 from .support.trace import offset_origin
 
 
+# Assignment L6.1
+def light_sample_irradiance(light, position, normal, geometric, *, rng):
+    """The irradiance one sampled point of ``light`` sends to each point x, unoccluded.
+
+    ``E = I(y, -w) / p_A(y) * cos(theta_x) / |x - y|^2`` with y sampled on the light
+    (:func:`emit.sample_points_on_light`) and w the unit direction from x to y: for an
+    area light ``I(y, -w) / p_A(y) = L_e cos(theta_y) A``, the solid-angle conversion
+    ``dw = cos(theta_y) dA / |x - y|^2``. Zero where the light lies below the surface
+    as it is (``n_g . w <= 0``) or as it is shaded (``n_s . w <= 0``).
+
+    Parameters
+    ----------
+    light : AreaLight or PointLight
+    position : (n, 3) float64, the points x [m]
+    normal, geometric : (n, 3) float64, unit shading and geometric normals at x, on the
+        side the light is wanted from
+    rng : numpy.random.Generator
+
+    Returns
+    -------
+    target : (n, 3) float64, the points y sampled on the light [m]
+    irradiance : (n, 3) float64 [W/m^2]
+    """
+    target, light_normal, pdf_area = sample_points_on_light(light, len(position), rng=rng)
+    to_light = target - position                                  # (n, 3)
+    distance2 = np.maximum(dot(to_light, to_light), np.finfo(np.float64).tiny)
+    w = to_light / np.sqrt(distance2)[:, None]
+    cos_x = np.maximum(dot(normal, w), 0.0)
+    # I(y, -w) / p_A(y): L_e cos(theta_y) / p_A for an area light, I for a point light
+    intensity = intensity_towards(light, light_normal, -w, pdf_area)
+    irradiance = intensity * (cos_x / distance2)[:, None]
+    # The light must be above the surface as it is, not only as it is shaded
+    irradiance[dot(geometric, w) <= 0.0] = 0.0
+    return target, irradiance
+
+
+# Assignment L6.2
 def direct_light(scene, tracer, position, normal, geometric, rho_d, *, rng):
     """Direct light reflected by diffuse points: one shadow ray per light per point.
 
@@ -46,25 +88,19 @@ def direct_light(scene, tracer, position, normal, geometric, rho_d, *, rng):
 
     Returns
     -------
-    (n, 3) float64, ``sum_l (rho_d / pi) L_l cos(theta_x) G V`` [W / (m^2 sr)]
+    (n, 3) float64, ``sum_l (rho_d / pi) E_l V`` [W / (m^2 sr)], E_l the irradiance of a
+    point sampled on light l (:func:`light_sample_irradiance`) and V its shadow ray's
+    visibility
     """
-    n = len(position)
-    radiance = np.zeros((n, 3))
+    radiance = np.zeros((len(position), 3))
     for light in scene.lights:
-        target, light_normal, pdf_area = sample_points_on_light(light, n, rng=rng)
-        to_light = target - position                                  # (n, 3)
-        distance2 = np.maximum(dot(to_light, to_light), np.finfo(np.float64).tiny)
-        w = to_light / np.sqrt(distance2)[:, None]
-        cos_x = np.maximum(dot(normal, w), 0.0)
-        # I(y, -w) / p_A(y): L_e cos(theta_y) / p_A for an area light, I for a point light
-        intensity = intensity_towards(light, light_normal, -w, pdf_area)
-        incident = intensity * (cos_x / distance2)[:, None]
-        # The light must be above the surface as it is, not only as it is shaded
-        lit = np.flatnonzero((cos_x > 0) & (dot(geometric, w) > 0) & (channel_max(incident) > 0))
+        target, irradiance = light_sample_irradiance(light, position, normal, geometric,
+                                                     rng=rng)
+        lit = np.flatnonzero(channel_max(irradiance) > 0)
         if len(lit) == 0:
             continue
-        origin = offset_origin(take(position, lit), take(geometric, lit), take(w, lit),
-                               tracer.epsilon)
+        w = take(target, lit) - take(position, lit)
+        origin = offset_origin(take(position, lit), take(geometric, lit), w, tracer.epsilon)
         visible = lit[~tracer.occluded(origin, take(target, lit))]
-        radiance[visible] += take(rho_d, visible) / np.pi * take(incident, visible)
+        radiance[visible] += take(rho_d, visible) / np.pi * take(irradiance, visible)
     return radiance

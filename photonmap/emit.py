@@ -62,6 +62,12 @@ class Photons:
 
     @staticmethod
     def concatenate(parts):
+        """The photons of ``parts`` one after the other (one part as it is; none: empty)."""
+        if len(parts) == 1:
+            return parts[0]
+        if not parts:
+            empty = np.zeros((0, 3))
+            return Photons(empty, empty, empty)
         return Photons(np.concatenate([p.position for p in parts]).reshape(-1, 3),
                        np.concatenate([p.direction for p in parts]).reshape(-1, 3),
                        np.concatenate([p.power for p in parts]).reshape(-1, 3))
@@ -209,19 +215,24 @@ def emit_photons(scene, count, *, rng, part=None):
     the lights' surfaces, ready for the ray tracer. Over the whole pass their power adds
     up to the lights' power.
     """
-    start, stop, _ = (part or slice(None)).indices(count)
     counts = photon_counts(scene.lights, count)
-    first = np.concatenate([[0], np.cumsum(counts)])          # each light's first photon
+    in_part = counts_in_part(counts, part)
     offset = ray_epsilon(scene)
     parts = []
     for number, light in enumerate(scene.lights):
-        n = min(stop, first[number + 1]) - max(start, first[number])
-        if n > 0:
-            parts.append(emit_from_light(light, int(n), light.power / counts[number],
-                                         rng=rng, offset=offset))
-    if len(parts) == 1:
-        return parts[0]
-    if not parts:
-        empty = np.zeros((0, 3))
-        return Photons(empty, empty, empty)
+        if in_part[number] > 0:
+            parts.append(emit_from_light(light, int(in_part[number]),
+                                         light.power / counts[number], rng=rng, offset=offset))
     return Photons.concatenate(parts)
+
+
+def counts_in_part(counts, part):
+    """How many of each light's photons a stretch of the pass holds: bookkeeping, handed
+    out written.
+
+    ``counts`` (L,) are the photons of each light over the whole pass, numbered light by
+    light; ``part`` a slice of them, or None for all. Returns (L,) int64.
+    """
+    first = np.concatenate([[0], np.cumsum(counts)])          # each light's first photon
+    start, stop, _ = (part or slice(None)).indices(int(first[-1]))
+    return np.maximum(np.minimum(stop, first[1:]) - np.maximum(start, first[:-1]), 0)

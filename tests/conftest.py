@@ -27,7 +27,7 @@ import pytest
 
 from photonmap.checks.runner import FileProblem, Submission
 
-STEPS = ("emit", "scatter", "store", "gather", "caustics", "sampling", "optics")
+STEPS = ("emit", "scatter", "store", "gather", "caustics", "direct", "sampling", "optics")
 MODULES = {step: f"photonmap.{step}" for step in STEPS}     # where each step's reference is
 MODULES.update(sampling="photonmap.support.sampling", optics="photonmap.support.optics")
 DATA = Path(__file__).parent / "data"

@@ -7,7 +7,8 @@ on the line above its ``def`` (or above its decorators):
     # Assignment 2C.2
     def irradiance_estimate(photon_map, position, normal, *, k, max_radius, ...):
 
-``2C.2`` is the slide's step and the function's number in it. The same mark is in the
+``2C.2`` is the slide's step and the function's number in it (a module beyond the
+slides' steps, ``direct``, takes its lesson's number instead: ``L6.1``). The same mark is in the
 step's lesson (its exercises cell), on the function's line of ``lessons/ASSIGNMENTS.md``
 and on the checks that grade it (``@grades("2C.2")`` in ``photonmap/checks/gather.py``),
 so ``grep -r 2C.2`` finds all four. The skeleton keeps everything but the bodies of the
@@ -44,9 +45,10 @@ import textwrap
 from pathlib import Path
 
 PACKAGE = "photonmap"
-STEPS = ("emit", "scatter", "store", "gather", "caustics")
-TAGS = {"emit": "1A", "scatter": "1B", "store": "1C", "gather": "2C", "caustics": "2D"}
-MARK = re.compile(r"^\s*# Assignment (\d[A-D]\.\d+)\s*$")
+STEPS = ("emit", "scatter", "store", "gather", "caustics", "direct")
+TAGS = {"emit": "1A", "scatter": "1B", "store": "1C", "gather": "2C", "caustics": "2D",
+        "direct": "L6"}
+MARK = re.compile(r"^\s*# Assignment ((?:\d[A-D]|L\d+)\.\d+)\s*$")
 LEAST_MARKS = 2
 MOST_MARKS = 8
 
