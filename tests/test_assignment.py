@@ -1,9 +1,10 @@
-"""The assignments: a step's skeleton blanks its physics, fails its tests by name, and the
-reference passes them.
+"""The assignments: a step's skeleton blanks its physics, the checks grade each function
+alone, and one mark ties a function to its lesson, its row of ASSIGNMENTS.md and its checks.
 
 ``python -m photonmap assignment STEP`` writes photonmap/STEP.py with the bodies of its
 marked functions (``# Assignment 2C.1`` on the line above the ``def``) taken out
-(photonmap/teach/assignment.py). Checked here, for every lecture step:
+(photonmap/teach/assignment.py); ``python -m photonmap check STEP FILE`` grades them one
+at a time (photonmap/checks/). Checked here, for every step with an assignment:
 
 - 2 to 8 functions are marked, with the step's tag: 2C.1, 2C.2, ...; the skeleton
   imports and keeps every name, signature, docstring, dataclass field and constant of the
@@ -11,14 +12,17 @@ marked functions (``# Assignment 2C.1`` on the line above the ``def``) taken out
   marked function raises NotImplementedError naming ``STEP.function (mark):``;
 - one mark ties each marked function to the rest: it is on the function's line of the
   step's lesson (the exercises cell), on the function's row of lessons/ASSIGNMENTS.md,
-  whose last cell names the tests that grade it, and on exactly those tests of
-  tests/test_STEP.py (``@pytest.mark.assignment("2C.1")``);
-- run as a student would (``pytest tests/test_STEP.py --impl STEP=my_STEP.py``, in a
-  subprocess), the skeleton fails every test that carries a mark, each with the
-  NotImplementedError of a function whose mark the test carries, and passes the rest;
-  the reference module given the same way passes them all;
-- (slow) the marks on the tests are exact: with one marked function blanked at a time,
-  the tests that fail are exactly those carrying its mark.
+  whose last cell names the checks that grade it, and on exactly those checks
+  (``@grades("2C.1")`` in photonmap/checks/STEP.py); every marked function has checks;
+- the skeleton is "not written yet", function by function, to the check command and to
+  ``pytest tests/test_STEP.py --impl STEP=my_STEP.py`` (run as an instructor would, in a
+  subprocess), where every check fails naming its own function and every other test
+  passes; the reference module, given by path like a student's file, passes every check;
+- each function's checks catch a mistake a student makes in it (one per function:
+  the survivor's power without its division by P, a cone filter left unnormalised, ...),
+  and the function made wrong fails alone;
+- (slow) one function at a time: written alone, it passes and the others are not
+  written yet; blanked alone, it is the only one not written.
 """
 
 import ast
@@ -33,12 +37,14 @@ from pathlib import Path
 
 import pytest
 
+from photonmap.checks import runner
+from photonmap.checks.grading import checks_of
 from photonmap.teach import assignment
 from photonmap.__main__ import main
 
 ROOT = Path(__file__).resolve().parent.parent
 LESSONS = {"emit": "01_emit", "scatter": "02_scatter", "store": "03_store",
-           "gather": "04_gather", "caustics": "05_caustics"}
+           "gather": "04_gather", "caustics": "05_caustics", "direct": "06_render"}
 
 
 def reference_source(step):
@@ -61,20 +67,12 @@ def skeleton(step, directory, only=None):
     return out, blanked
 
 
-def graded_tests(step):
-    """{test function name: set of marks} from ``@pytest.mark.assignment(...)`` in
-    tests/test_STEP.py."""
-    tree = ast.parse((ROOT / "tests" / f"test_{step}.py").read_text(encoding="utf-8"))
-    graded = {}
-    for node in tree.body:
-        if not isinstance(node, ast.FunctionDef) or not node.name.startswith("test_"):
-            continue
-        for decorator in node.decorator_list:
-            if (isinstance(decorator, ast.Call)
-                    and ast.unparse(decorator.func) == "pytest.mark.assignment"):
-                graded.setdefault(node.name, set()).update(
-                    argument.value for argument in decorator.args)
-    return graded
+def registered(step):
+    """{mark: sorted names of the checks registered for it} from photonmap/checks/STEP.py."""
+    found = {}
+    for check in checks_of(step):
+        found.setdefault(check.mark, []).append(check.name)
+    return {mark: sorted(names) for mark, names in found.items()}
 
 
 def none_arguments(function):
@@ -182,7 +180,7 @@ def test_skeleton_blanks_the_physics_and_keeps_the_rest(step, tmp_path):
             assert (ast.get_source_segment(text, skeleton_nodes[name])
                     == ast.get_source_segment(source, node)), f"{step}.{name} changed"
             kept += 1
-    assert kept or step == "gather", f"{step}: no plumbing kept"
+    assert kept or step in ("gather", "direct"), f"{step}: no plumbing kept"
 
     # No relative import is left: the file works from anywhere
     assert "from ." not in text
@@ -222,30 +220,33 @@ def assignments_rows():
     rows = {}
     for line in (ROOT / "lessons" / "ASSIGNMENTS.md").read_text(encoding="utf-8").splitlines():
         cells = [cell.strip() for cell in line.strip().strip("|").split("|")]
-        if line.startswith("|") and re.fullmatch(r"\d[A-D]\.\d+", cells[0]):
+        if line.startswith("|") and re.fullmatch(r"(\d[A-D]|L\d+)\.\d+", cells[0]):
             rows[cells[0]] = cells
     return rows
 
 
 @pytest.mark.parametrize("step", assignment.STEPS)
-def test_each_mark_is_in_the_lesson_the_assignments_page_and_the_tests(step):
+def test_each_mark_is_in_the_lesson_the_assignments_page_and_the_checks(step):
     cell = exercises_cell(step)
     rows = assignments_rows()
-    graded = graded_tests(step)
+    checks = registered(step)
     for mark, name in marks_of(step):
         assert any(mark in line and f"`{name}`" in line for line in cell.splitlines()), (
             f"{LESSONS[step]}'s exercises do not name {mark} `{name}`")
         assert mark in rows, f"ASSIGNMENTS.md has no row for {mark}"
         assert rows[mark][1] == f"`{name}`", rows[mark]
-        carrying = sorted(test for test, marks in graded.items() if mark in marks)
-        assert carrying, f"no test of tests/test_{step}.py carries {mark}"
-        assert sorted(re.findall(r"`(test_\w+)`", rows[mark][-1])) == carrying, (
-            f"ASSIGNMENTS.md's {mark} row does not name the tests marked {mark}")
+        assert checks.get(mark), f"no check of photonmap/checks/{step}.py grades {mark}"
+        assert sorted(re.findall(r"`(check_\w+)`", rows[mark][-1])) == checks[mark], (
+            f"ASSIGNMENTS.md's {mark} row does not name the checks registered for {mark}")
     step_marks = {mark for mark, _ in marks_of(step)}
-    for test, marks in graded.items():
-        assert marks <= step_marks, f"{test} carries marks that are not {step}'s: {marks}"
+    assert set(checks) <= step_marks, (
+        f"photonmap/checks/{step}.py grades marks that are not {step}'s: "
+        f"{sorted(set(checks) - step_marks)}")
     tag = assignment.TAGS[step]
     assert {mark for mark in rows if mark.startswith(tag + ".")} == step_marks
+    # the lesson's exercises give the commands a student runs
+    assert f"python -m photonmap assignment {step} --out my_{step}.py" in cell
+    assert f"python -m photonmap check {step} my_{step}.py" in cell
 
 
 # The command line
@@ -254,7 +255,8 @@ def test_command_writes_the_skeleton_and_will_not_overwrite(tmp_path, capsys):
     out = tmp_path / "my_gather.py"
     assert main(["assignment", "gather", "--out", str(out)]) == 0
     printed = capsys.readouterr().out
-    assert f"--impl gather={out}" in printed and "2C.2 irradiance_estimate" in printed
+    assert f"python -m photonmap check gather {out}" in printed
+    assert "2C.2 irradiance_estimate" in printed
     text = out.read_text(encoding="utf-8")
     assert "raise NotImplementedError('gather.irradiance_estimate (2C.2): " in text
 
@@ -266,7 +268,7 @@ def test_command_writes_the_skeleton_and_will_not_overwrite(tmp_path, capsys):
     assert out.read_text(encoding="utf-8") == text
 
 
-# Marking with the tests, as a student runs them
+# Grading the skeleton and the reference
 
 def run_step_tests(step, implementation, junit, extra=()):
     """``pytest tests/test_STEP.py --impl STEP=PATH`` in a subprocess:
@@ -283,58 +285,122 @@ def run_step_tests(step, implementation, junit, extra=()):
         problems = [child.get("message", "") for child in case
                     if child.tag in ("failure", "error")]
         skipped = any(child.tag == "skipped" for child in case)
-        cases.append((case.get("name").split("[")[0], problems, skipped))
+        cases.append((case.get("name"), problems, skipped))
     return result.returncode, result.stdout + result.stderr, cases
 
 
-def named_marks(message, step):
-    """The marks of the step's functions a NotImplementedError message names."""
-    return set(re.findall(rf"NotImplementedError: {step}\.[\w.]+ \((\d[A-D]\.\d+)\)", message))
+@pytest.mark.parametrize("step", assignment.STEPS)
+def test_the_skeleton_is_not_written_yet_function_by_function(step, tmp_path):
+    path, _ = skeleton(step, tmp_path)
+    marks = marks_of(step)
+    lines = []
+    assert runner.check_file(step, path, out=lines.append) == 1
+    assert lines[:-1] == [f"{mark} {name}: not written yet" for mark, name in marks]
+    assert lines[-1] == (f"{assignment.TAGS[step]}: 0 of {len(marks)} functions pass, "
+                         f"0 failed, {len(marks)} not written yet.")
+
+    # The instructor's pytest: each check fails, naming its own function; the rest pass
+    rc, output, cases = run_step_tests(step, path, tmp_path / "skeleton.xml")
+    assert rc == 1, output
+    names = dict(marks)
+    checks = checks_of(step)
+    failed = {}
+    for case, problems, skipped in cases:
+        assert not skipped, f"{case} was skipped:\n{output}"
+        match = re.fullmatch(r"test_each_function_alone\[(\S+?)-(check_\w+)\]", case)
+        if not match:
+            assert not problems, f"{case} fails against the skeleton but grades no mark"
+            continue
+        mark, check = match.groups()
+        assert problems == [f"photonmap.checks.runner.NotWritten: {mark} {names[mark]}: "
+                            "not written yet"], (case, problems)
+        failed[(mark, check)] = True
+    assert set(failed) == {(check.mark, check.name) for check in checks}, output
 
 
 @pytest.mark.parametrize("step", assignment.STEPS)
-def test_skeleton_fails_the_graded_tests_and_the_reference_passes(step, tmp_path):
-    path, _ = skeleton(step, tmp_path)
-    graded = graded_tests(step)
-
-    # The skeleton: each graded test fails with the NotImplementedError of a function
-    # whose mark it carries; each other test passes
-    rc, output, cases = run_step_tests(step, path, tmp_path / "skeleton.xml")
-    assert rc == 1, output
-    assert {name for name, _, _ in cases} >= set(graded), output
-    for name, problems, skipped in cases:
-        assert not skipped, f"{name} was skipped:\n{output}"
-        if name not in graded:
-            assert not problems, f"{name} fails against the skeleton but grades no mark"
-            continue
-        assert problems, f"{name} carries {sorted(graded[name])} but passes the skeleton"
-        for message in problems:
-            named = named_marks(message, step)
-            assert named and named <= graded[name], (
-                f"{name} failed against the skeleton, not by a function it grades "
-                f"({sorted(graded[name])}): {message}")
-
-    # The reference module, given by path like a student's file: every test passes
+def test_the_reference_given_as_a_students_file_passes_every_check(step):
     reference = ROOT / "photonmap" / f"{step}.py"
-    rc, output, cases = run_step_tests(step, reference, tmp_path / "reference.xml")
-    assert f"implementations under test: {step}={reference}" in output
-    assert rc == 0, output
-    assert cases and not any(problems for _, problems, _ in cases), output
-    assert not any(skipped for _, _, skipped in cases), output
+    lines = []
+    assert runner.check_file(step, reference, out=lines.append) == 0, "\n".join(lines)
+    assert lines[-1] == (f"{assignment.TAGS[step]}: all {len(marks_of(step))} functions "
+                         "pass: the step is done.")
 
+
+# Each function's checks catch a mistake in it: the reference's text, made wrong
+
+MISTAKES = {
+    "1A.1": ("split_count([light_weight(light) for light in lights], count)",
+             "split_count([1.0 for light in lights], count)"),
+    "1A.2": ("cumulative = np.cumsum(light.triangle_area)",
+             "cumulative = np.arange(1.0, len(light.triangle_area) + 1.0)"),
+    "1A.3": ("direction = cosine_directions(normal, rng=rng)",
+             "direction = -cosine_directions(normal, rng=rng)"),
+    "1A.4": ("light.power / counts[number]", "light.power / in_part[number]"),
+    "1B.1": ("return p_d / total, p_s / total, p_t / total", "return p_d, p_s, p_t"),
+    "1B.2": ("outcome = (xi >= p_d).astype(np.uint8)", "outcome = (xi > p_d).astype(np.uint8)"),
+    "1B.3": ("return power * reflectance / np.where(probability > 0.0, probability, "
+             "1.0)[:, None]", "return power * reflectance"),
+    "1B.4": ("np.where((u < fresnel)[:, None], reflected, refracted)",
+             "np.where((u > fresnel)[:, None], reflected, refracted)"),
+    "1B.5": ("path[:d] = INDIRECT", "path[:d] = DIRECT"),
+    "1B.6": ("for bounce in range(max_bounces):", "for bounce in range(max_bounces - 1):"),
+    "1C.1": ("take(power, cached), take(facing[0], cached)",
+             "take(power, cached), take(facing[1], cached)"),
+    "1C.2": ("distance_upper_bound=max_radius", "distance_upper_bound=np.inf"),
+    "2C.1": ("return (1.0 - distance / (CONE_K * radius)) / (1.0 - 2.0 / (3.0 * CONE_K))",
+             "return 1.0 - distance / (CONE_K * radius)"),
+    "2C.2": ("counts = found & (agree >= normal_cos)", "counts = found"),
+    "2C.3": ("return reflectance / np.pi * irradiance", "return reflectance * irradiance"),
+    "2D.1": ("return axis, cos_max, 2.0 * np.pi * (1.0 - cos_max)",
+             "return axis, cos_max, np.pi * (1.0 - cos_max)"),
+    "2D.2": ("inside = (dot(direction, axis) >= cos_max) | (number == target)",
+             "inside = number == target"),
+    "2D.3": ("power = intensity_towards(light, light_normal, direction, pdf_area) / "
+             "density[:, None]", "power = intensity_towards(light, light_normal, "
+             "direction, pdf_area) / n"),
+    "2D.4": ("filter=CAUSTIC_FILTER", 'filter="box"'),
+    "L6.1": ("cos_x = np.maximum(dot(normal, w), 0.0)", "cos_x = np.ones(len(w))"),
+    "L6.2": ("radiance[visible] += take(rho_d, visible) / np.pi * take(irradiance, visible)",
+             "radiance[lit] += take(rho_d, lit) / np.pi * take(irradiance, lit)"),
+}
+
+
+def all_marks():
+    return [(step, mark, name) for step in assignment.STEPS for mark, name in marks_of(step)]
+
+
+def test_every_function_has_a_mistake_its_checks_must_catch():
+    assert sorted(MISTAKES) == sorted(mark for _, mark, _ in all_marks())
+
+
+@pytest.mark.parametrize("step, mark, name", all_marks(), ids=[m for _, m, _ in all_marks()])
+def test_each_functions_checks_catch_a_mistake_in_it(step, mark, name, tmp_path):
+    reference = reference_source(step)
+    old, new = MISTAKES[mark]
+    assert reference.count(old) == 1, f"{mark}: the text to make wrong is not in {step}.py once"
+    path = tmp_path / f"my_{step}.py"
+    path.write_text(reference.replace(old, new), encoding="utf-8")
+    submission = runner.Submission(step, path)
+    verdict = submission.verdict(mark, checks_of(step))
+    assert verdict.state == runner.FAILED, f"{mark} {name} made wrong ({new}): {verdict.line()}"
+    assert verdict.line().startswith(f"{mark} {name}: FAILED: ")
+
+
+# One function at a time
 
 @pytest.mark.slow
 @pytest.mark.parametrize("step", assignment.STEPS)
-def test_the_tests_marked_with_a_mark_are_exactly_those_it_fails(step, tmp_path):
-    """One function blanked at a time (about 2 minutes in all on 2 cores)."""
-    graded = graded_tests(step)
-    for mark, name in marks_of(step):
+def test_each_function_passes_written_alone_and_is_alone_when_blanked_alone(step, tmp_path):
+    """Written alone and blanked alone, function by function."""
+    marks = marks_of(step)
+    everything = {mark for mark, _ in marks}
+    for mark, name in marks:
+        path, _ = skeleton(step, tmp_path, only=everything - {mark})
+        states = {v.mark: v.state for v in runner.Submission(step, path).verdicts()}
+        assert states == {other: runner.PASSED if other == mark else runner.NOT_WRITTEN
+                          for other in everything}, f"{mark} {name} written alone: {states}"
         path, _ = skeleton(step, tmp_path, only={mark})
-        _, output, cases = run_step_tests(step, path, tmp_path / f"{mark}.xml")
-        failing = {test for test, problems, _ in cases if problems}
-        carrying = {test for test, marks in graded.items() if mark in marks}
-        assert failing == carrying, (
-            f"{mark} {name}: fail without it {sorted(failing)}, marked {sorted(carrying)}")
-        for test, problems, _ in cases:
-            for message in problems:
-                assert named_marks(message, step) == {mark}, message
+        states = {v.mark: v.state for v in runner.Submission(step, path).verdicts()}
+        assert states == {other: runner.NOT_WRITTEN if other == mark else runner.PASSED
+                          for other in everything}, f"{mark} {name} blanked alone: {states}"

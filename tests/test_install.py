@@ -5,8 +5,8 @@ The repository keeps ``scenes/`` and ``tests/data/`` at its top; ``pyproject.tom
 them into the package as ``photonmap.scenes`` and ``photonmap.data``. The quick tests check
 that mapping against the files the scenes read; the install test does what a new user
 does: a clean clone, ``pip install`` (not editable) into a fresh venv, the clone deleted,
-then ``scenes`` and a tiny ``render cornell`` from another directory (about 20 s on 2
-cores with pip's cache warm, most of it installing NumPy, SciPy and the rest).
+then ``scenes``, a tiny ``render cornell`` and a student's ``assignment`` and ``check``
+from another directory (most of the time goes to installing NumPy, SciPy and the rest).
 """
 
 import fnmatch
@@ -104,3 +104,16 @@ def test_a_plain_install_from_a_deleted_clone_finds_its_scenes(tmp_path):
     image = np.load(elsewhere / "cornell.npy")
     assert image.shape == (16, 16, 3) and np.all(np.isfinite(image)) and image.mean() > 0
     assert (elsewhere / "cornell.png").stat().st_size > 0
+
+    # A student's step, with the checks the package ships: the skeleton is not written
+    # yet; the installed reference module, given as the student's file, passes
+    printed = run([python, "-m", "photonmap", "assignment", "2C", "--out", "my_gather.py"],
+                  elsewhere)
+    assert "python -m photonmap check gather my_gather.py" in printed
+    done = subprocess.run([python, "-m", "photonmap", "check", "gather", "my_gather.py"],
+                          cwd=elsewhere, capture_output=True, text=True, timeout=900)
+    assert done.returncode == 1, done.stdout + done.stderr
+    assert done.stdout.splitlines()[0] == "2C.1 filter_weights: not written yet"
+    installed = Path(where[0]).parent / "gather.py"
+    printed = run([python, "-m", "photonmap", "check", "gather", str(installed)], elsewhere)
+    assert printed.splitlines()[-1] == "2C: all 3 functions pass: the step is done."

@@ -215,31 +215,39 @@ plt.show()
 # %% [markdown]
 # ## Exercises
 #
-# 1. **Write the step.** `python -m photonmap assignment emit --out my_emit.py` writes
-#    `photonmap/emit.py` with the bodies of its physics taken out, each marked
-#    `# Assignment 1A.N` in the code. Write them in this order:
+# 1. **Write the step.** In a folder of your own,
+#
+#        python -m photonmap assignment emit --out my_emit.py
+#
+#    writes `photonmap/emit.py` with the bodies of its physics taken out, each marked
+#    `# Assignment 1A.N` in the code. Write them in this order, and check each as
+#    soon as it is written:
 #
 #    - 1A.1 `photon_counts`: the budget, $n_l$ in proportion to $\Phi_l$ (section 4);
 #    - 1A.2 `sample_points_on_light`: points uniform on a light's area (section 2);
 #    - 1A.3 `emit_from_light`: cosine-weighted or uniform directions, and each photon's
 #      flux (sections 2 and 3);
-#    - 1A.4 `emit_photons`: every light's photons, each carrying $\Phi_l / n_l$.
+#    - 1A.4 `emit_photons`: every light's photons, each carrying $\Phi_l / n_l$ of the
+#      whole pass (which photons of each light a stretch of the pass holds comes
+#      written, `counts_in_part`).
 #
-#    The tests that grade each carry its mark (`@pytest.mark.assignment("1A.2")`). When
+#        python -m photonmap check emit my_emit.py
 #
-#        pytest tests/test_emit.py --impl emit=my_emit.py
-#
-#    passes, load your module in the first code cell
+#    checks each function alone, with the reference standing in for the others,
+#    and prints a line for each: passed, FAILED with the first property that failed,
+#    or not written yet (`lessons/README.md` tells the whole walk). When all pass,
+#    load your module in the first code cell
 #    (`emit = photonmap.teach.assignment.load_module_file("my_emit.py")`, after
-#    `import photonmap.teach.assignment`) and run this notebook again: the plots must not change
-#    in character.
+#    `import photonmap.teach.assignment`) and run this notebook again: the plots must
+#    not change in character. Your instructor runs the same checks with
+#    `pytest tests/test_emit.py --impl emit=my_emit.py`.
 # 2. Double the bulb's intensity in `two_lights`. How do the counts change, and the flux
 #    per photon?
 # 3. Give the bulb the intensity $[3, 0, 0]$ (pure red). Its mean power is the same as
 #    that of $[1, 1, 1]$; why does the budget use the mean and not, say, the red channel?
 # 4. Emit with $p(\omega) = 1/(2\pi)$ (uniform hemisphere) instead of the cosine law. What
-#    would each photon's power have to be for the estimate to stay right? Which test of
-#    `tests/test_emit.py` would catch the plain mistake of keeping $\Phi/n$?
+#    would each photon's power have to be for the estimate to stay right? Which check of
+#    `photonmap/checks/emit.py` would catch the plain mistake of keeping $\Phi/n$?
 #
 # **See also:** `photonmap/emit.py`, `photonmap/support/sampling.py` (each sampler with its pdf),
 # `tests/test_emit.py`; next lesson: `02_scatter.ipynb`.

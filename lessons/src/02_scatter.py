@@ -257,23 +257,34 @@ print(f"emitted {stats.emitted:,} photons, stored {stats.stored:,}; outcomes: "
 # %% [markdown]
 # ## Exercises
 #
-# 1. **Write the step.** `python -m photonmap assignment scatter --out my_scatter.py`
+# 1. **Write the step.** In a folder of your own,
+#
+#        python -m photonmap assignment scatter --out my_scatter.py
+#
 #    writes `photonmap/scatter.py` with the bodies of its physics taken out, each marked
-#    `# Assignment 1B.N` in the code. Write them in this order:
+#    `# Assignment 1B.N` in the code. Write them in this order, and check each as
+#    soon as it is written:
 #
 #    - 1B.1 `roulette_probabilities`: Jensen's $p_d, p_s, p_t$ for RGB power (section 2);
 #    - 1B.2 `roulette`: where $\xi$ falls in the probability map;
 #    - 1B.3 `survivor_power`: $\Phi \rho / p$ (section 3);
 #    - 1B.4 `dielectric_bounce`: glass, reflected with probability $F$, else refracted;
-#    - 1B.5 `scatter_survivors`: the survivors' new directions, power and path type;
-#    - 1B.6 `trace_photons`: the bounce loop, storing at every diffuse hit (section 1).
+#    - 1B.5 `scatter_survivors`: the survivors' new directions, power and path type (they
+#      come grouped by outcome, `group_survivors`, written);
+#    - 1B.6 `trace_photons`: the bounce loop: trace, cache (1C's `cache_photons`),
+#      roulette, scatter, until no photon is left in flight (section 1); the records'
+#      order and the outcomes' counts are kept by `PassLog`, written.
 #
-#    The tests that grade each carry its mark (`@pytest.mark.assignment("1B.2")`). When
+#        python -m photonmap check scatter my_scatter.py
 #
-#        pytest tests/test_scatter.py --impl scatter=my_scatter.py
-#
-#    passes, set `scatter = photonmap.teach.assignment.load_module_file("my_scatter.py")`
-#    in the first code cell and run this notebook again.
+#    checks each function alone, with the reference standing in for the others,
+#    and prints a line for each: passed, FAILED with the first property that failed,
+#    or not written yet (`lessons/README.md` tells the whole walk). When all pass,
+#    load your module in the first code cell
+#    (`scatter = photonmap.teach.assignment.load_module_file("my_scatter.py")`, after
+#    `import photonmap.teach.assignment`) and run this notebook again: the plots must
+#    not change in character. Your instructor runs the same checks with
+#    `pytest tests/test_scatter.py --impl scatter=my_scatter.py`.
 # 2. Replace Jensen's $p_d$ by the mean of $\rho_d$ over the channels. Is the estimate
 #    still unbiased? What happens to the right-hand plot of section 3?
 # 3. The slides store a photon "wherever energy is absorbed"; this code stores one at

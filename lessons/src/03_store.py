@@ -230,21 +230,31 @@ print(f"at N = {sizes[-1]:,}: brute force {brute[-1] / queries * 1e6:,.0f} µs a
 #
 # ## Exercises
 #
-# 1. **Write the step.** `python -m photonmap assignment store --out my_store.py` writes
-#    `photonmap/store.py` with the bodies of its physics taken out, each marked
-#    `# Assignment 1C.N` in the code. Write them in this order:
+# 1. **Write the step.** In a folder of your own,
 #
-#    - 1C.1 `encode_unit`: a unit vector in three bytes (section 3);
-#    - 1C.2 `decode_unit`: and back;
-#    - 1C.3 `pack_records`: a photon as the map caches it (section 1);
-#    - 1C.4 `build_tree`: the kd-tree over the positions (section 4).
+#        python -m photonmap assignment store --out my_store.py
 #
-#    The tests that grade each carry its mark (`@pytest.mark.assignment("1C.3")`). When
+#    writes `photonmap/store.py` with the bodies of its physics taken out, each marked
+#    `# Assignment 1C.N` in the code. Write them in this order, and check each as
+#    soon as it is written:
 #
-#        pytest tests/test_store.py --impl store=my_store.py
+#    - 1C.1 `cache_photons`: what the map keeps of a photon where it strikes a diffuse
+#      surface, the slide's "location, direction and energy" (section 1);
+#    - 1C.2 `PhotonMap.nearest`: the $k$ nearest photons within a radius, the map's
+#      nearest-neighbour look-up (section 4).
 #
-#    passes, set `store = photonmap.teach.assignment.load_module_file("my_store.py")` in
-#    the first code cell and run this notebook again.
+#    The byte packing (section 3) and the kd-tree's construction come written.
+#
+#        python -m photonmap check store my_store.py
+#
+#    checks each function alone, with the reference standing in for the others,
+#    and prints a line for each: passed, FAILED with the first property that failed,
+#    or not written yet (`lessons/README.md` tells the whole walk). When all pass,
+#    load your module in the first code cell
+#    (`store = photonmap.teach.assignment.load_module_file("my_store.py")`, after
+#    `import photonmap.teach.assignment`) and run this notebook again: the plots must
+#    not change in character. Your instructor runs the same checks with
+#    `pytest tests/test_store.py --impl store=my_store.py`.
 # 2. Store the direction as two bytes, $(\theta, \phi)$, as Jensen does. What is the
 #    largest angular error, and is it small enough for the radiance estimate of a
 #    diffuse surface? For a glossy one?

@@ -263,22 +263,31 @@ plt.show()
 # %% [markdown]
 # ## Exercises
 #
-# 1. **Write the step.** `python -m photonmap assignment gather --out my_gather.py` writes
-#    `photonmap/gather.py` with the bodies of its physics taken out, each marked
-#    `# Assignment 2C.N` in the code. Write them in this order:
+# 1. **Write the step.** In a folder of your own,
+#
+#        python -m photonmap assignment gather --out my_gather.py
+#
+#    writes `photonmap/gather.py` with the bodies of its physics taken out, each marked
+#    `# Assignment 2C.N` in the code. Write them in this order, and check each as
+#    soon as it is written:
 #
 #    - 2C.1 `filter_weights`: the box, cone and Gaussian weights, each integrating to
 #      $\pi r^2$ over the disc (section 3);
-#    - 2C.2 `irradiance_estimate`: the $k$ nearest photons, the disc, the normal test and
-#      the sum $E \approx \sum_p w_p \Delta\Phi_p / (\pi r^2)$ (sections 1, 2 and 4);
+#    - 2C.2 `irradiance_estimate`: the disc of the $k$ nearest photons (lesson 3's
+#      look-up), the normal test and the sum $E \approx \sum_p w_p \Delta\Phi_p / (\pi r^2)$
+#      (sections 1, 2 and 4);
 #    - 2C.3 `radiance_estimate`: $L_r = (\rho_d / \pi) E$.
 #
-#    The tests that grade each carry its mark (`@pytest.mark.assignment("2C.2")`); when
+#        python -m photonmap check gather my_gather.py
 #
-#        pytest tests/test_gather.py --impl gather=my_gather.py
-#
-#    passes, set `gather = photonmap.teach.assignment.load_module_file("my_gather.py")` in
-#    the first code cell and run this notebook again.
+#    checks each function alone, with the reference standing in for the others,
+#    and prints a line for each: passed, FAILED with the first property that failed,
+#    or not written yet (`lessons/README.md` tells the whole walk). When all pass,
+#    load your module in the first code cell
+#    (`gather = photonmap.teach.assignment.load_module_file("my_gather.py")`, after
+#    `import photonmap.teach.assignment`) and run this notebook again: the plots must
+#    not change in character. Your instructor runs the same checks with
+#    `pytest tests/test_gather.py --impl gather=my_gather.py`.
 # 2. Double the number of photons. Where does the best $k$ of section 2 move, and why does
 #    the best error fall more slowly than $1/N$?
 # 3. Instead of the $k$ nearest photons, use all photons within a fixed radius $r$. Which of

@@ -217,9 +217,13 @@ plt.show()
 # %% [markdown]
 # ## Exercises
 #
-# 1. **Write the step.** `python -m photonmap assignment caustics --out my_caustics.py`
+# 1. **Write the step.** In a folder of your own,
+#
+#        python -m photonmap assignment caustics --out my_caustics.py
+#
 #    writes `photonmap/caustics.py` with the bodies of its physics taken out, each marked
-#    `# Assignment 2D.N` in the code. Write them in this order:
+#    `# Assignment 2D.N` in the code. Write them in this order, and check each as
+#    soon as it is written:
 #
 #    - 2D.1 `cone_towards`: the cone that holds a specular object, seen from the light
 #      (section 2);
@@ -227,12 +231,16 @@ plt.show()
 #    - 2D.3 `aim_photons`: photons aimed into the cones, their power over $n\,p(\omega)$;
 #    - 2D.4 `caustic_radiance`: the caustic map looked up with the cone filter (section 3).
 #
-#    The tests that grade each carry its mark (`@pytest.mark.assignment("2D.3")`). When
+#        python -m photonmap check caustics my_caustics.py
 #
-#        pytest tests/test_caustics.py --impl caustics=my_caustics.py
-#
-#    passes, set `caustics = photonmap.teach.assignment.load_module_file("my_caustics.py")`
-#    in the first code cell and run this notebook again.
+#    checks each function alone, with the reference standing in for the others,
+#    and prints a line for each: passed, FAILED with the first property that failed,
+#    or not written yet (`lessons/README.md` tells the whole walk). When all pass,
+#    load your module in the first code cell
+#    (`caustics = photonmap.teach.assignment.load_module_file("my_caustics.py")`, after
+#    `import photonmap.teach.assignment`) and run this notebook again: the plots must
+#    not change in character. Your instructor runs the same checks with
+#    `pytest tests/test_caustics.py --impl caustics=my_caustics.py`.
 # 2. Aim the caustic photons uniformly over the light's hemisphere instead (emit them as
 #    lesson 1 does, and keep the L S+ D ones). How many photons does it take to store as
 #    many caustic photons as the aimed pass stores, and is the caustic the same?

@@ -171,15 +171,28 @@ plt.show()
 # %% [markdown]
 # ## Exercises
 #
-# 1. **Direct light.** `direct.direct_light` is the shadow-ray term. Write your own (one
-#    shadow ray per light per point, sampled by area, with the solid-angle conversion
-#    $d\omega = \cos\theta_y \, dA / |x - y|^2$) in place of the body of `direct_light` in
-#    your copy of `photonmap/direct.py`, and make
+# 1. **Direct light.** `direct.direct_light` is the shadow-ray term, beyond the slides.
+#    Write it yourself: in a folder of your own,
 #
-#        pytest tests/test_render.py
+#        python -m photonmap assignment direct --out my_direct.py
 #
-#    pass: it checks the closed sphere (radiance 1, direct light alone 1/2) and the
-#    Cornell box against Mitsuba's image.
+#    writes `photonmap/direct.py` with the bodies of its two functions taken out, marked
+#    `# Assignment L6.N` (L6: this lesson). Write them in this order:
+#
+#    - L6.1 `light_sample_irradiance`: a point $y$ sampled on the light by area, and the
+#      irradiance it sends to $x$, by the solid-angle conversion
+#      $d\omega = \cos\theta_y \, dA / |x - y|^2$;
+#    - L6.2 `direct_light`: one shadow ray per light per point, and the sum
+#      $\sum_l (\rho_d / \pi) E_l V$.
+#
+#        python -m photonmap check direct my_direct.py
+#
+#    checks each alone (a point light's $I \cos\theta / d^2$, a square light's form
+#    factor, the closed sphere's direct light of 1/2, a blocker's shadow). Your
+#    instructor runs the same checks with
+#    `pytest tests/test_direct.py --impl direct=my_direct.py`; the renderer as a whole is
+#    checked by `pytest tests/test_render.py` (the closed sphere, radiance 1, and the
+#    Cornell box against Mitsuba's image).
 # 2. Render the Cornell box with 200,000 photons and no final gathering. Is it closer to
 #    the reference than final gathering with 20,000? Which costs more time?
 # 3. Set `gather_rays=4` and `gather_rays=64`. How does the error change, and the time?
