@@ -31,6 +31,7 @@ PASSED = "passed"
 FAILED = "FAILED"
 NOT_WRITTEN = "not written yet"
 MISSING = "missing"
+WRITTEN = "written"              # before its checks have run
 
 
 class NotWritten(AssertionError):
@@ -123,14 +124,14 @@ class Submission:
         self.marks = [(mark, name) for mark, name, _ in
                       assignment.marked_functions(reference_source, self.step)]
         self.path = None if path is None else Path(path).resolve()
-        self.states = {mark: PASSED for mark, _ in self.marks}
+        self.states = {mark: WRITTEN for mark, _ in self.marks}
         if self.path is None:
             return
         self.states = self.read_states()
         self.load_student()           # once, so that a file that does not import says so
 
     def read_states(self):
-        """{mark: PASSED (written, to be checked), NOT_WRITTEN or MISSING}, by ``ast``."""
+        """{mark: WRITTEN, NOT_WRITTEN or MISSING}, read from the file by ``ast``."""
         try:
             source = self.path.read_text(encoding="utf-8")
         except OSError as error:
@@ -142,7 +143,7 @@ class Submission:
                               f"{error.msg}") from None
         functions = dict(assignment.functions_of(tree))
         return {mark: (MISSING if name not in functions else
-                       NOT_WRITTEN if is_not_written(functions[name]) else PASSED)
+                       NOT_WRITTEN if is_not_written(functions[name]) else WRITTEN)
                 for mark, name in self.marks}
 
     def load_student(self):
@@ -170,7 +171,7 @@ class Submission:
     def run(self, check):
         """Run one check on its hybrid; raises NotWritten, or what the check raises."""
         state = self.states[check.mark]
-        if state != PASSED:
+        if state != WRITTEN:
             name = dict(self.marks)[check.mark]
             raise NotWritten(f"{check.mark} {name}: {describe_state(state, self.path)}")
         step = self.hybrid(check.mark)
@@ -182,7 +183,7 @@ class Submission:
         name = dict(self.marks)[mark]
         mine = [check for check in checks if check.mark == mark]
         state = self.states[mark]
-        if state != PASSED:
+        if state != WRITTEN:
             return Verdict(mark, name, state, len(mine), describe_state(state, self.path))
         for check in mine:
             try:

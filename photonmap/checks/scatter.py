@@ -338,6 +338,8 @@ def check_bounce_cap_reports_the_power_it_cuts(step):
     p_k = np.append(rho ** (k[:-1] - 1) * (1 - rho), rho ** (cap - 1))
     mean_k = np.sum(k * p_k)
     var_k = np.sum(k**2 * p_k) - np.sum(k * p_k) ** 2
+    expect_close(mean_k, (1 - rho**cap) / (1 - rho), "the check's mean number of hits "
+                 "under a cap of 3, (1 - rho^3) / (1 - rho)", rtol=1e-6, atol=1e-12)
     sigma = power / n * np.sqrt(n * var_k)
     expect_within_sigma(np.asarray(records.power).sum(axis=0), power * mean_k, sigma,
                         "stored power with a cap of 3 bounces, Phi (1 + rho + rho^2) [W]")
