@@ -75,7 +75,7 @@ def check_a_light_below_the_surface_sends_nothing(step):
     down = np.tile([0.0, 0.0, -1.0], (3, 1))
     shading = np.array([[0.0, 0.0, -1.0], [0.0, 0.0, 1.0], [1.0, 0.0, -0.05]])
     shading /= np.linalg.norm(shading, axis=1, keepdims=True)
-    geometric = np.array([[0.0, 0.0, -1.0], [-1.0, 0.0, -0.2], [0.0, 0.0, 1.0]])
+    geometric = np.array([[0.0, 0.0, -1.0], [1.0, 0.0, -0.2], [0.0, 0.0, 1.0]])
     geometric /= np.linalg.norm(geometric, axis=1, keepdims=True)
     for name, normal, facet in [("facing away", down, down),
                                 ("facet facing away, shading normal towards", shading[1:2],
