@@ -7,10 +7,10 @@ compute probabilities p_d, p_s and p_t where (p_d + p_s + p_t) ≤ 1."* Then: *"
 random value p ∈ [0,1]. Where p falls in the probability map of the surface determines
 whether the photon is reflected, refracted or absorbed."* (The scan is garbled there:
 "Where p falls in the probability map" is the transcription's reconstruction, as
-lessons/LECTURE.md says.) The lecture's p is a uniform random number, called xi here.
-The photons are traced by the renderer's own ray tracer. At each hit, with
-Jensen's probabilities for RGB power (Realistic Image Synthesis Using Photon Mapping,
-eq. 5.9-5.11; the maximum is over the three channels) and a uniform xi in [0, 1),
+lessons/LECTURE.md says.) The lecture's p is a uniform random number, xi here. The
+photons are traced by the renderer's own ray tracer. At each hit, with Jensen's
+probabilities for RGB power (Realistic Image Synthesis Using Photon Mapping, eq.
+5.9-5.11; the maximum is over the three channels) and a uniform xi in [0, 1),
 
     P_x = max(rho_x * Phi) / max(Phi) for x = d, s, t;  diffuse if xi < P_d, specular
     if xi < P_d + P_s, refracted if xi < P_d + P_s + P_t, absorbed otherwise,
@@ -19,27 +19,28 @@ and a survivor carries ``Phi * rho_x / P_x``, so that the expected power leaving
 surface is exactly ``rho * Phi``: Russian roulette keeps the estimate unbiased while the
 number of photons, not their power, goes down.
 
-At every hit on a surface with a diffuse part, before the roulette, the photon is
-recorded with the power that arrived (:mod:`store`, 1C, says why), the number of bounces
-before it (0: from the light) and its path type: ``DIRECT`` (L D), ``CAUSTIC`` (L S+ D,
-every bounce specular) or ``INDIRECT``; the caustic map (2D) keeps aimed ``CAUSTIC`` ones.
+At every hit on a surface with a diffuse part, before the roulette, the photon is cached
+with the power that arrived (:func:`store.cache_photons`, 1C), the bounces before it (0:
+from the light) and its path type: ``DIRECT`` (L D), ``CAUSTIC`` (L S+ D, every bounce
+specular) or ``INDIRECT``. :class:`scatter_log.PassLog` keeps the records in photon order
+and counts the outcomes: bookkeeping, handed out written.
 
 Smooth normals: a diffuse bounce is cosine-weighted about the *shading* normal, turned
 back above the facet where it would go through it (:func:`support.sampling.diffuse_bounce`),
-and the photon carries ``Phi rho_d / P_d`` without the adjoint factor
-``|w_o.n_s| |w_i.n_g| / (|w_o.n_g| |w_i.n_s|)`` of Veach's thesis (1997, section 5.3). Power
-is then conserved exactly (a closed smooth-normal room stores ``Phi / (1 - rho)``,
-``tests/test_scatter.py``); the density differs from the exact adjoint's by terms of the
-order of the angle between n_s and n_g. A bounce cap ends the paths still alive after
+and carries ``Phi rho_d / P_d`` without the adjoint factor ``|w_o.n_s| |w_i.n_g| /
+(|w_o.n_g| |w_i.n_s|)`` of Veach's thesis (1997, section 5.3): power is conserved exactly
+(a closed smooth-normal room stores ``Phi / (1 - rho)``, ``photonmap/checks/scatter.py``),
+and the density differs from the exact adjoint's by terms of the order of the angle
+between n_s and n_g. A bounce cap ends the paths still alive after
 ``max_bounces`` hits and reports the power they carried (:attr:`ScatterStats.cut_power`).
 Random numbers, per bounce: one per photon (roulette), two per diffuse survivor, one per
 refracted one, two per glossy one, from the generator passed in (a chunk's, :mod:`passes`).
 
 Beyond the lecture: the slides' three outcomes are four here, "reflected" being diffuse
-(P_d) or specular (P_s); the probabilities are Jensen's, for RGB power; and a survivor's
-power is scaled by rho / P, which the slides leave out. The bounce cap is this code's.
-A material with a glossy lobe (MTL ``Ks`` with ``Ns``) gives a fifth outcome, GLOSSY, with
-P_g after P_d, P_s and P_t (:mod:`photonmap.glossy_passes`).
+(P_d) or specular (P_s), and five on a glossy lobe (MTL ``Ks`` with ``Ns``: P_g after
+P_d, P_s and P_t, :mod:`photonmap.glossy_passes`); the probabilities are Jensen's, for RGB
+power; a survivor's power is scaled by rho / P, which the slides leave out; and the
+bounce cap is this code's.
 """
 
 from dataclasses import dataclass
@@ -47,60 +48,23 @@ from dataclasses import dataclass
 import numpy as np
 
 from .glossy_passes import photon_glossy_bounce, roulette_with_glossy
-from .store import PhotonRecords
+from .scatter_log import (ABSORBED, DIFFUSE, ESCAPED, GLOSSY, REFRACTED, SPECULAR, PassLog,
+                          ScatterStats, Survivors, group_survivors)
+from .store import PhotonRecords, cache_photons
 from .support.optics import dielectric_interface, mirror_direction
 from .support.sampling import channel_max, diffuse_bounce, take
 from .support.trace import offset_origin
 
-DIRECT = 0  # path types of a stored photon
-CAUSTIC = 1
-INDIRECT = 2
+DIRECT, CAUSTIC, INDIRECT = range(3)        # path types of a stored photon
 PATH_NAMES = {DIRECT: "direct (L D)", CAUSTIC: "caustic (L S+ D)",
               INDIRECT: "indirect (L ..D D)"}
-DIFFUSE, SPECULAR, REFRACTED, GLOSSY, ABSORBED, ESCAPED = range(6)   # what happens at a hit
 DEFAULT_MAX_BOUNCES = 256
-MAX_BOUNCE_COUNT = 255                      # bounce counts are stored as uint8, saturated
-
-
-@dataclass(frozen=True)
-class ScatterStats:
-    """Where the photons' power went.
-
-    Attributes
-    ----------
-    emitted, stored : int, photons emitted and records stored
-    emitted_power : (3,) float64 [W]
-    diffuse, specular, refracted, absorbed : int, outcomes of Russian roulette
-    first_specular : int, photons reflected (by a mirror or a glossy lobe) or refracted at
-        their first hit (the start of every L S+ D path)
-    escaped, cut : int, photons that left the scene, and that the bounce cap ended
-    escaped_power, cut_power : (3,) float64 [W], the power they took away
-    max_bounces : int, the bounce cap
-    glossy : int, glossy outcomes (beyond the lecture: photonmap/glossy_passes.py)
-    """
-
-    emitted: int
-    emitted_power: np.ndarray
-    stored: int
-    diffuse: int
-    specular: int
-    refracted: int
-    absorbed: int
-    first_specular: int
-    escaped: int
-    escaped_power: np.ndarray
-    cut: int
-    cut_power: np.ndarray
-    max_bounces: int
-    glossy: int = 0
-
-    @staticmethod
-    def total(parts, max_bounces):
-        """The stats of several passes (chunks) together."""
-        names = [f for f in ScatterStats.__dataclass_fields__ if f != "max_bounces"]
-        zero = {f: (np.zeros(3) if f.endswith("power") else 0) for f in names}
-        return ScatterStats(**{f: sum((getattr(p, f) for p in parts), zero[f])
-                               for f in names}, max_bounces=max_bounces)
+# What happens at a hit, where the power went, and the pass's records in photon order:
+# bookkeeping in photonmap/scatter_log.py, named here too
+__all__ = ["DIFFUSE", "SPECULAR", "REFRACTED", "GLOSSY", "ABSORBED", "ESCAPED", "DIRECT",
+           "CAUSTIC", "INDIRECT", "PassLog", "PhotonRecords", "ScatterStats", "Survivors",
+           "group_survivors", "roulette_probabilities", "roulette", "survivor_power",
+           "Flight", "trace_photons", "scatter_survivors", "dielectric_bounce"]
 
 
 # Russian roulette: diffuse, specular, refracted or absorbed
@@ -200,13 +164,10 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
     parts = [table if np.any(table > 0.0) else None
              for table in (scene.diffuse, scene.specular, scene.transmission)]
     glossy = scene.glossy if scene.has_glossy else None     # rho_g (beyond the lecture)
-    tally = np.zeros(6, dtype=np.int64)         # photons per outcome: DIFFUSE ... ESCAPED
-    escaped_power = np.zeros(3)
-    first_specular = 0
     flight = Flight(photons.position, photons.direction, photons.power,
                     np.full(len(photons), DIRECT, dtype=np.uint8),
                     np.arange(len(photons), dtype=np.int64))
-    log = RecordLog()
+    log = PassLog()
     for bounce in range(max_bounces):
         if len(flight) == 0:
             break
@@ -214,9 +175,10 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
         material = np.where(hits.hit, hits.material, 0)
         facing = hits.facing(flight.direction)           # (shading, geometric) normals
 
-        # A record at every hit on a surface with a diffuse part (1C)
-        stored = np.flatnonzero(np.take(scene.is_diffuse, material) & hits.hit)
-        log.add(hits.position, flight, facing[0], bounce, stored)
+        # A record at every hit on a surface with a diffuse part, before the roulette (1C)
+        cached, records = cache_photons(hits, facing, flight.direction, flight.power,
+                                        flight.path, bounce, scene.is_diffuse)
+        log.add(records, np.take(flight.photon, cached))
 
         # Russian roulette: absorbed, reflected or refracted (or escaped: no hit)
         reflectances = [None if table is None else take(table, material) for table in parts]
@@ -227,58 +189,11 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
             probabilities = roulette_with_glossy(*probabilities, flight.power,
                                                  take(glossy, material))
         outcome = roulette(*probabilities[:3], rng.random(len(flight)), probabilities[3])
-        escaped = np.flatnonzero(~hits.hit)
-        outcome[escaped] = ESCAPED
-        counts = np.bincount(outcome, minlength=6)
-        tally += counts
-        escaped_power += take(flight.power, escaped).sum(axis=0)
-        if bounce == 0:
-            first_specular = int(counts[SPECULAR] + counts[REFRACTED] + counts[GLOSSY])
+        outcome[~hits.hit] = ESCAPED
+        log.count(outcome, flight.power, bounce)
         flight = scatter_survivors(scene, tracer, hits, facing, material, flight, outcome,
                                    probabilities, rng=rng)
-
-    records = log.records()
-    stats = ScatterStats(
-        emitted=len(photons), emitted_power=photons.power.sum(axis=0), stored=len(records),
-        diffuse=int(tally[DIFFUSE]), specular=int(tally[SPECULAR]),
-        refracted=int(tally[REFRACTED]), absorbed=int(tally[ABSORBED]),
-        first_specular=first_specular, escaped=int(tally[ESCAPED]),
-        escaped_power=escaped_power, cut=len(flight), cut_power=flight.power.sum(axis=0),
-        max_bounces=max_bounces, glossy=int(tally[GLOSSY]))
-    return records, stats
-
-
-class RecordLog:
-    """The records of a photon pass, bounce by bounce, and in photon order at the end.
-
-    Bookkeeping, handed out written: each bounce's arrays are kept whole (nothing is
-    copied per bounce) with the rows that are stored, and the stored rows are taken once,
-    at the end, each photon's records together in the order it made them.
-    """
-
-    def __init__(self):
-        self.bounces = []          # PhotonRecords of every row of each bounce
-        self.rows = []             # (s,) int64, the stored rows, counted over all bounces
-        self.photons = []          # (s,) int64, their photons
-        self.first_row = 0
-
-    def add(self, position, flight, normal, bounce, stored):
-        """The hits of one bounce: ``position`` (n, 3) of the photons of ``flight``, with
-        the unit ``normal`` (n, 3) on their side; ``stored`` (s,) the rows to keep."""
-        count = np.full(len(flight), min(bounce, MAX_BOUNCE_COUNT), np.uint8)
-        self.bounces.append(PhotonRecords(position, flight.direction, flight.power, normal,
-                                          count, flight.path))
-        self.rows.append(stored + self.first_row)
-        self.photons.append(np.take(flight.photon, stored))
-        self.first_row += len(flight)
-
-    def records(self):
-        """PhotonRecords of the stored rows, sorted by photon, then by bounce."""
-        if not self.bounces:
-            return PhotonRecords.concatenate([])
-        order = np.argsort(np.concatenate(self.photons), kind="stable")
-        rows = np.take(np.concatenate(self.rows), order)
-        return PhotonRecords.concatenate(self.bounces, rows)
+    return log.records(), log.stats(photons, flight, max_bounces)
 
 
 # Assignment 1B.5
@@ -287,39 +202,30 @@ def scatter_survivors(scene, tracer, hits, facing, material, flight, outcome, pr
     """The photons that go on (a :class:`Flight`): their new direction, power and path,
     leaving the hit.
 
-    The survivors are gathered in the order of their outcome (``roulette``), so that the
-    diffuse, the specular and the refracted ones are each one slice of the arrays. A
-    diffuse bounce leaves about the ``facing`` normals (shading, geometric: turned to the
-    side the photon came from); a mirror or a dielectric turns the hit's own normals.
+    The survivors come grouped by outcome (:func:`group_survivors`), so that the diffuse,
+    the specular and the refracted ones are each one slice of the arrays. A diffuse
+    bounce leaves about the ``facing`` normals (shading, geometric: turned to the side the
+    photon came from); a mirror or a dielectric turns the hit's own normals. Random
+    numbers: two per diffuse survivor, then one per refracted one, then two per glossy
+    one.
     """
-    counts = np.bincount(outcome, minlength=6)
-    order = np.argsort(outcome, kind="stable")[:counts[:ABSORBED].sum()]
-    d = counts[DIFFUSE]
-    s = d + counts[SPECULAR]
-    t = s + counts[REFRACTED]
-    lobes = {DIFFUSE: slice(0, d), SPECULAR: slice(d, s), REFRACTED: slice(s, t),
-             GLOSSY: slice(t, len(order))}
-    tables = {DIFFUSE: scene.diffuse, SPECULAR: scene.specular, REFRACTED: scene.transmission,
-              GLOSSY: scene.glossy}
-    material = np.take(material, order)
-    probability = np.concatenate([np.take(probabilities[lobe], order[lobes[lobe]])
-                                  for lobe in lobes])
-    reflectance = np.concatenate([take(tables[lobe], material[lobes[lobe]]) for lobe in lobes])
+    survivors = group_survivors(scene, material, outcome, probabilities)
+    order = survivors.order
     # the hit points become the new rays' origins, moved off the surface lobe by lobe
     origin = take(hits.position, order)
     leaving = np.empty_like(origin)
     # Diffuse: a cosine-weighted direction about the shading normal, on the arriving side,
     # leaving from that side of the facet (the bounce keeps w . n_g >= 0)
-    k = lobes[DIFFUSE]
+    k = survivors.lobes[DIFFUSE]
     shading = take(facing[0], order[k])
     geometric = take(facing[1], order[k])
-    leaving[k] = diffuse_bounce(shading, geometric, rng.random((d, 2)))
+    leaving[k] = diffuse_bounce(shading, geometric, rng.random((len(geometric), 2)))
     origin[k] += tracer.epsilon * geometric       # the step off the surface, epsilon n_g
     # Specular and refracted: a mirror (about the smooth normal, kept above the surface),
     # or a dielectric that reflects or refracts by the Fresnel equations
     for lobe in (SPECULAR, REFRACTED):
-        k = lobes[lobe]
-        if counts[lobe] == 0:
+        k = survivors.lobes[lobe]
+        if k.stop == k.start:
             continue
         arriving = take(flight.direction, order[k])
         shading = take(hits.shading_normal, order[k])
@@ -327,24 +233,29 @@ def scatter_survivors(scene, tracer, hits, facing, material, flight, outcome, pr
         if lobe == SPECULAR:
             leaving[k] = mirror_direction(arriving, shading, geometric)
         else:
-            ior = np.take(scene.ior, material[k])
+            ior = np.take(scene.ior, survivors.material[k])
             leaving[k] = dielectric_bounce(arriving, shading, geometric, ior,
-                                           rng.random(counts[lobe]))
+                                           rng.random(len(arriving)))
         origin[k] = offset_origin(origin[k], geometric, leaving[k], tracer.epsilon)
-    if counts[GLOSSY]:          # beyond the lecture: a sample of the lobe, f cos / pdf
-        k = lobes[GLOSSY]
+    k = survivors.lobes[GLOSSY]
+    if k.stop > k.start:        # beyond the lecture: a sample of the lobe, f cos / pdf
         leaving[k], origin[k], lobe_weight = photon_glossy_bounce(
             scene, tracer, origin[k], take(flight.direction, order[k]),
-            take(facing[0], order[k]), take(facing[1], order[k]), material[k], rng=rng)
-        reflectance[k] *= lobe_weight[:, None]
+            take(facing[0], order[k]), take(facing[1], order[k]), survivors.material[k],
+            rng=rng)
+        survivors.reflectance[k] *= lobe_weight[:, None]
     # The path type of the photons that go on: a diffuse bounce makes it INDIRECT (a
     # glossy one counts as specular: glossy_passes.py says why)
     path = np.take(flight.path, order)
+    d = survivors.lobes[DIFFUSE].stop
     path[:d] = INDIRECT
     path[d:] = np.where(path[d:] == INDIRECT, INDIRECT, CAUSTIC)
-    power = survivor_power(take(flight.power, order), reflectance, probability)
+    power = survivor_power(take(flight.power, order), survivors.reflectance,
+                           survivors.probability)
     flight = Flight(origin, leaving, power, path, np.take(flight.photon, order))
-    return flight if counts[GLOSSY] == 0 else flight.select(channel_max(power) > 0.0)
+    if k.stop == k.start:
+        return flight
+    return flight.select(channel_max(power) > 0.0)
 
 
 # Assignment 1B.4
