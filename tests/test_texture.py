@@ -1,0 +1,170 @@
+"""Textures (photonmap/scene/texture.py): sRGB decoding, the bilinear look-up that wraps
+around, texture coordinates on triangles, and image files that cannot be read.
+
+The expected values are worked out by hand from the texels written, with the look-up's
+convention: the centre of texel (column i, row j) of a W x H image, row 0 at its top, is
+at u = (i + 1/2) / W, v = 1 - (j + 1/2) / H.
+"""
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from photonmap.scene.texture import (Texture, TextureError, read_texture, srgb_to_linear,
+                                     texture_coordinates)
+from photonmap.support.image import linear_to_srgb
+
+
+def texture(texels):
+    return Texture(None, np.asarray(texels, dtype=np.float32))
+
+
+# sRGB decoding
+
+def test_srgb_decoding_at_known_values():
+    # The curve's two pieces: c / 12.92 up to 0.04045, ((c + 0.055) / 1.055)^2.4 above;
+    # they meet at 0.04045 -> 0.0031308 (to 1e-7, as the standard's constants give)
+    assert srgb_to_linear(0.0) == 0.0 and srgb_to_linear(1.0) == pytest.approx(1.0, abs=1e-15)
+    assert srgb_to_linear(0.02) == pytest.approx(0.02 / 12.92, rel=1e-15)
+    assert srgb_to_linear(0.5) == pytest.approx(((0.5 + 0.055) / 1.055) ** 2.4, rel=1e-15)
+    assert srgb_to_linear(0.5) == pytest.approx(0.214041, abs=1e-6)
+    assert srgb_to_linear(0.04045) == pytest.approx(0.0031308, abs=1e-7)
+    assert srgb_to_linear(np.nextafter(0.04045, 1.0)) == pytest.approx(0.0031308, abs=1e-7)
+
+
+def test_srgb_decoding_inverts_the_images_encoding():
+    linear = np.linspace(0.0, 1.0, 1001)
+    np.testing.assert_allclose(srgb_to_linear(linear_to_srgb(linear)), linear, atol=1e-12)
+
+
+# Reading image files
+
+def test_an_8_bit_png_is_decoded_from_srgb(tmp_path):
+    rng = np.random.default_rng(3)
+    pixels = rng.integers(0, 256, size=(5, 7, 3), dtype=np.uint8)        # H 5, W 7
+    Image.fromarray(pixels).save(tmp_path / "t.png")
+    read = read_texture(tmp_path / "t.png")
+    assert (read.width, read.height) == (7, 5) and read.texels.dtype == np.float32
+    np.testing.assert_allclose(read.texels, srgb_to_linear(pixels / 255.0), rtol=1e-6)
+    assert read.describe() == "t.png (7x5, sRGB)"
+    raw = read_texture(tmp_path / "t.png", srgb=False)
+    np.testing.assert_allclose(raw.texels, pixels / 255.0, rtol=1e-6)
+
+
+@pytest.mark.parametrize("mode", ["L", "P", "RGBA", "LA"])
+def test_grey_palette_and_alpha_images_give_their_colours(tmp_path, mode):
+    # Grey fills the three channels; a palette gives its colours; alpha is left out
+    rng = np.random.default_rng(4)
+    rgb = rng.integers(0, 256, size=(4, 6, 3), dtype=np.uint8)
+    image = Image.fromarray(rgb)
+    if mode in ("L", "LA"):
+        image = image.convert("L")
+        rgb = np.repeat(np.asarray(image)[:, :, None], 3, axis=2)
+    if mode == "P":
+        image = image.quantize(8)
+        rgb = np.asarray(image.convert("RGB"))
+    image.convert(mode).save(tmp_path / "t.png")
+    np.testing.assert_allclose(read_texture(tmp_path / "t.png").texels,
+                               srgb_to_linear(rgb / 255.0), rtol=1e-6)
+
+
+def test_a_16_bit_grey_png_keeps_its_16_bits(tmp_path):
+    grey = np.array([[0, 1000, 65535], [30000, 40000, 50000]], dtype=np.uint16)
+    Image.fromarray(grey).save(tmp_path / "t.png")
+    read = read_texture(tmp_path / "t.png")
+    np.testing.assert_allclose(read.texels[:, :, 1], srgb_to_linear(grey / 65535.0),
+                               rtol=1e-6, atol=1e-9)
+
+
+def test_a_jpeg_is_read_as_pillow_decodes_it(tmp_path):
+    pixels = np.zeros((8, 8, 3), dtype=np.uint8)
+    pixels[:, :4] = (200, 120, 40)
+    Image.fromarray(pixels).save(tmp_path / "t.jpg", quality=95)
+    decoded = np.asarray(Image.open(tmp_path / "t.jpg").convert("RGB"))
+    np.testing.assert_allclose(read_texture(tmp_path / "t.jpg").texels,
+                               srgb_to_linear(decoded / 255.0), rtol=1e-6)
+
+
+def test_files_that_cannot_be_read_say_why(tmp_path):
+    with pytest.raises(TextureError, match="texture file not found: .*missing.png"):
+        read_texture(tmp_path / "missing.png")
+    (tmp_path / "notes.png").write_text("not an image")
+    with pytest.raises(TextureError, match="notes.png: not an image Pillow reads"):
+        read_texture(tmp_path / "notes.png")
+    Image.fromarray(np.ones((2, 2), dtype=np.float32)).save(tmp_path / "float.tif")
+    with pytest.raises(TextureError, match="float.tif: pixels of mode F are not read"):
+        read_texture(tmp_path / "float.tif")
+    (tmp_path / "folder.png").mkdir()
+    with pytest.raises(TextureError, match="texture file not found"):
+        read_texture(tmp_path / "folder.png")
+
+
+# The bilinear look-up
+
+# A 2 x 2 image (W = H = 2): row 0 (the top) a, b; row 1 c, d. Centres: a at (1/4, 3/4),
+# b at (3/4, 3/4), c at (1/4, 1/4), d at (3/4, 1/4)
+A, B, C, D = (0.1, 0.2, 0.3), (0.5, 0.6, 0.7), (0.9, 0.0, 0.4), (0.2, 0.8, 0.0)
+SQUARE = texture([[A, B], [C, D]])
+
+
+def test_texel_centres_give_their_texels():
+    found = SQUARE.lookup(np.array([[0.25, 0.75], [0.75, 0.75], [0.25, 0.25], [0.75, 0.25]]))
+    np.testing.assert_allclose(found, np.array([A, B, C, D], dtype=np.float32), rtol=1e-15)
+
+
+def test_between_centres_the_look_up_is_bilinear():
+    a, b, c, d = (np.array(colour, dtype=np.float32).astype(np.float64)
+                  for colour in (A, B, C, D))
+    # Halfway from a to b; a quarter of the way down from a to c; the middle of all four;
+    # and the point (3/8, 5/8): 1/4 of the way from the a column to b, 1/4 from a's row
+    # down to c's
+    found = SQUARE.lookup(np.array([[0.5, 0.75], [0.25, 0.625], [0.5, 0.5], [0.375, 0.625]]))
+    expected = [(a + b) / 2, 0.75 * a + 0.25 * c, (a + b + c + d) / 4,
+                0.75 * (0.75 * a + 0.25 * b) + 0.25 * (0.75 * c + 0.25 * d)]
+    np.testing.assert_allclose(found, expected, rtol=1e-14)
+
+
+def test_the_image_wraps_around():
+    a, b, c, d = (np.array(colour, dtype=np.float32).astype(np.float64)
+                  for colour in (A, B, C, D))
+    # u = 0 is halfway between the last column's centre (3/4 - 1) and the first's (1/4);
+    # v = 1 (the top edge) halfway between row 0 and, wrapping, row 1
+    found = SQUARE.lookup(np.array([[0.0, 0.75], [0.25, 1.0], [0.0, 0.0]]))
+    np.testing.assert_allclose(found, [(a + b) / 2, (a + c) / 2, (a + b + c + d) / 4],
+                               rtol=1e-14)
+    # Whole periods change nothing, however far out, and negative coordinates wrap too
+    rng = np.random.default_rng(5)
+    uv = rng.random((200, 2))
+    shift = rng.integers(-1000, 1000, size=(200, 2)).astype(np.float64)
+    np.testing.assert_allclose(SQUARE.lookup(uv + shift), SQUARE.lookup(uv), atol=1e-9)
+    far = SQUARE.lookup(np.array([[1e300, -1e300], [-3.0, 7.0]]))
+    np.testing.assert_allclose(far, SQUARE.lookup(np.array([[0.0, 0.0], [0.0, 0.0]])))
+
+
+def test_v_runs_up_the_image_and_u_across_it():
+    # A 3 x 2 image (W 3, H 2) of distinct texels: a point in the top row's first texel
+    # (u small, v large) reads row 0, column 0, as a point in the bottom-right reads the last
+    rows = np.arange(18, dtype=np.float32).reshape(2, 3, 3) / 20.0
+    image = texture(rows)
+    found = image.lookup(np.array([[1 / 6, 3 / 4], [5 / 6, 1 / 4], [1 / 2, 3 / 4]]))
+    np.testing.assert_allclose(found, [rows[0, 0], rows[1, 2], rows[0, 1]], rtol=1e-6)
+
+
+def test_a_one_texel_image_is_its_colour_everywhere():
+    single = texture([[[0.3, 0.6, 0.9]]])
+    found = single.lookup(np.random.default_rng(6).uniform(-5, 5, (50, 2)))
+    np.testing.assert_allclose(found, np.broadcast_to(np.float32([0.3, 0.6, 0.9]),
+                                                      (50, 3)), rtol=1e-15)
+
+
+# Texture coordinates on triangles
+
+def test_texture_coordinates_interpolate_the_corners():
+    corner_uv = np.array([[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]],
+                          [[0.2, 0.4], [0.6, 0.4], [0.2, 1.2]]])        # (2, 3, 2)
+    triangle = np.array([0, 1, 1, 1])
+    b1 = np.array([0.25, 0.0, 1.0, 0.5])
+    b2 = np.array([0.5, 0.0, 0.0, 0.25])
+    found = texture_coordinates(corner_uv, triangle, b1, b2)
+    np.testing.assert_allclose(found, [[0.25, 0.5], [0.2, 0.4], [0.6, 0.4],
+                                       [0.2 + 0.5 * 0.4, 0.4 + 0.25 * 0.8]], rtol=1e-15)
