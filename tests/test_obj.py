@@ -198,7 +198,16 @@ def test_polygons_of_every_corner_form_are_fans_with_their_normals():
                            [tilted, up, up]])
     assert np.allclose(mesh.normals, expected_normals, atol=1e-15)
     assert mesh.normal_sources == {"flat": 9, "vn": 21}
-    assert mesh.left_out == {"vt (texture coordinates)": 3}
+    assert mesh.left_out == {}
+    # vt 1: (0, 0), 2: (1, 0), 3: (1, 1); the fans of 1/1 2/2 3/3 4/3 and of
+    # 1/1/2 2/2/2 3/3/2 4/3/1 5/1/1 6/2/1 have them, the faces without vt do not
+    vt = {1: (0, 0), 2: (1, 0), 3: (1, 1)}
+    expected_uv = [[vt[a], vt[b], vt[c]] for a, b, c in
+                   ((1, 2, 3), (1, 3, 3), (1, 2, 3), (1, 3, 3), (1, 3, 1), (1, 1, 2))]
+    assert mesh.has_uv.tolist() == [False, True, True, False, False, False, True, True,
+                                    True, True]
+    assert np.array_equal(mesh.uv[mesh.has_uv], expected_uv)
+    assert np.array_equal(mesh.uv[~mesh.has_uv], np.zeros((4, 3, 2)))
 
 
 def test_groups_and_usemtl_name_the_faces_after_them():
@@ -327,6 +336,14 @@ def test_missing_materials_are_grey_and_said(tmp_path):
     ("v 0 0 nan\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "line 1: vertex is NaN or Inf"),
     ("v 0 0 0\nv 1 0 0\nv 0 1 0\ns smooth\nf 1 2 3\n", "line 4: s takes a smoothing"),
     ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/x 2 3\n", "line 4: texture coordinate index 'x'"),
+    ("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/2 3/1\n",
+     "line 5: texture coordinate index 2 refers to no texture coordinate (1 written"),
+    ("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt\nf 1/1 2/1 3/1\n",
+     "line 4: texture coordinate needs 1 number, not []"),
+    ("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 u\nf 1/1 2/1 3/1\n",
+     "line 4: texture coordinate has a value that is not a number"),
+    ("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 inf\nf 1/1 2/1 3/1\n",
+     "line 4: texture coordinate is NaN or Inf"),
     ("v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n", "every triangle has zero area"),
     ("v 0 0 0\n", "holds no face"),
 ])

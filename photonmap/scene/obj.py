@@ -21,7 +21,9 @@ the convex, planar polygons OBJ writers give. A corner's shading normal is its `
 corner without one takes, in a smoothing group, the area-weighted mean of the normals of
 that group's triangles sharing its vertex, and is flat (the triangle's own normal) outside
 one. Points, lines and free-form geometry (``p``, ``l``, ``curv``, ``surf``, ...) are not
-triangles: they are counted and left out, and so are texture coordinates.
+triangles: they are counted and left out. A corner's texture coordinates are its ``vt``
+(u, and v, 0 if not written; a third number, w, is not read); a triangle has them where
+all three of its corners do (:mod:`photonmap.scene.texture` looks its texture up with them).
 
 The materials the faces name are read from the MTL files by :mod:`photonmap.scene.mtl`.
 
@@ -49,6 +51,8 @@ class ObjMesh:
     ----------
     triangles : (t, 3, 3) float64, the corners of each triangle, in the file's units
     normals : (t, 3, 3) float64, the unit shading normal at each corner
+    uv : (t, 3, 2) float64, each corner's texture coordinates (0 where it has none)
+    has_uv : (t,) bool, every corner of the triangle has a ``vt``
     material : (t,) int64, index into ``material_names``
     group : (t,) int64, index into ``group_names``
     line : (t,) int64, the line of the ``f`` statement each triangle comes from (from 1)
@@ -61,6 +65,8 @@ class ObjMesh:
 
     triangles: np.ndarray
     normals: np.ndarray
+    uv: np.ndarray
+    has_uv: np.ndarray
     material: np.ndarray
     group: np.ndarray
     line: np.ndarray
@@ -108,7 +114,8 @@ def resolve_index(path, number, text, count, what):
 
 
 def read_face(path, number, arguments, counts):
-    """The corners of an ``f`` statement as 0-based indices: ([vertex], [normal or -1]).
+    """The corners of an ``f`` statement as 0-based indices: ([vertex], [texture
+    coordinate or -1], [normal or -1]).
 
     Each index must name an element written before the line, as the specification asks;
     a negative one counts back from there (``counts``: the v, vt and vn lines so far).
@@ -117,6 +124,7 @@ def read_face(path, number, arguments, counts):
         raise SceneError(path, f"line {number}", f"a face needs 3 or more corners, not "
                                                  f"{len(arguments)}")
     vertices = []
+    texcoords = []
     normals = []
     for corner in arguments:
         parts = corner.split("/")
@@ -124,23 +132,27 @@ def read_face(path, number, arguments, counts):
             raise SceneError(path, f"line {number}", f"face corner {corner!r} is not "
                                                      "v, v/vt, v//vn or v/vt/vn")
         vertices.append(resolve_index(path, number, parts[0], counts["v"], "vertex"))
-        if len(parts) > 1 and parts[1]:
-            resolve_index(path, number, parts[1], counts["vt"], "texture coordinate")
+        texcoords.append(resolve_index(path, number, parts[1], counts["vt"],
+                                       "texture coordinate")
+                         if len(parts) > 1 and parts[1] else -1)
         normals.append(resolve_index(path, number, parts[2], counts["vn"], "normal")
                        if len(parts) == 3 and parts[2] else -1)
-    return vertices, normals
+    return vertices, texcoords, normals
 
 
-def read_numbers(path, rows, lines, what):
-    """(n, 3) float64 of the first three numbers of each row, refused with its line."""
+def read_numbers(path, rows, lines, what, count=3, least=3):
+    """(n, count) float64 of the first ``count`` numbers of each row (of ``least`` or
+    more; the missing ones 0), refused with its line."""
     for row, number in zip(rows, lines):
-        if len(row) < 3:
-            raise SceneError(path, f"line {number}", f"{what} needs 3 numbers, not {row}")
+        if len(row) < least:
+            raise SceneError(path, f"line {number}", f"{what} needs {least} "
+                                                     f"number{'s' * (least != 1)}, not {row}")
+    padded = [row[:count] + ["0"] * (count - len(row[:count])) for row in rows]
     try:
-        values = np.array([row[:3] for row in rows], dtype=np.float64).reshape(-1, 3)
+        values = np.array(padded, dtype=np.float64).reshape(-1, count)
     except ValueError:
-        bad = next(number for row, number in zip(rows, lines)
-                   if not all(is_number(x) for x in row[:3]))
+        bad = next(number for row, number in zip(padded, lines)
+                   if not all(is_number(x) for x in row))
         raise SceneError(path, f"line {bad}", f"{what} has a value that is not a "
                                               "number") from None
     finite = np.all(np.isfinite(values), axis=1)
@@ -168,10 +180,10 @@ def read_obj(path):
         a face of fewer than 3 corners, a number that is not one, or no triangle at all.
     """
     path = Path(path)
-    rows = {"v": [], "vn": []}
-    lines = {"v": [], "vn": []}
+    rows = {"v": [], "vt": [], "vn": []}
+    lines = {"v": [], "vt": [], "vn": []}
     counts = {"v": 0, "vt": 0, "vn": 0}
-    faces = []              # (line, [vertex index], [normal index], material, group, smoothing)
+    faces = []  # (line, [vertex], [normal], material, group, smoothing, [texture coordinate])
     materials = {}
     groups = {}
     mtllibs = []
@@ -180,18 +192,17 @@ def read_obj(path):
     group = None
     smoothing = 0
     for number, keyword, arguments in read_statements(path):
-        if keyword in ("v", "vn"):
+        if keyword in ("v", "vt", "vn"):
             rows[keyword].append(arguments)
             lines[keyword].append(number)
             counts[keyword] += 1
-        elif keyword == "vt":
-            counts["vt"] += 1
         elif keyword == "f":
-            vertices, normals = read_face(path, number, arguments, counts)
+            vertices, texcoords, normals = read_face(path, number, arguments, counts)
             material = NO_MATERIAL if material is None else material
             faces.append((number, vertices, normals,
                           materials.setdefault(material, len(materials)),
-                          groups.setdefault(group or "default", len(groups)), smoothing))
+                          groups.setdefault(group or "default", len(groups)), smoothing,
+                          texcoords))
         elif keyword == "usemtl":
             material = " ".join(arguments) or NO_MATERIAL
         elif keyword in ("g", "o"):
@@ -204,10 +215,9 @@ def read_obj(path):
             left_out[keyword] += 1
     positions = read_numbers(path, rows["v"], lines["v"], "vertex")
     normals_read = read_numbers(path, rows["vn"], lines["vn"], "normal")
-    if counts["vt"]:
-        left_out["vt (texture coordinates)"] = counts["vt"]
-    return build_mesh(path, positions, normals_read, faces, materials, groups, mtllibs,
-                      left_out)
+    uv_read = read_numbers(path, rows["vt"], lines["vt"], "texture coordinate", 2, 1)
+    return build_mesh(path, positions, normals_read, uv_read, faces, materials, groups,
+                      mtllibs, left_out)
 
 
 def read_smoothing(path, number, arguments):
@@ -220,13 +230,16 @@ def read_smoothing(path, number, arguments):
                                                  f"off, not {' '.join(arguments)!r}") from None
 
 
-def build_mesh(path, positions, normals_read, faces, materials, groups, mtllibs, left_out):
-    """The triangles of the faces read: fans, zero-area triangles dropped, normals."""
+def build_mesh(path, positions, normals_read, uv_read, faces, materials, groups, mtllibs,
+               left_out):
+    """The triangles of the faces read: fans, zero-area triangles dropped, normals and
+    texture coordinates."""
     if not faces:
         raise SceneError(path, "f", "the file holds no face")
     size = np.array([len(face[1]) for face in faces])                     # (F,) corners
     corner_vertex = np.array([v for face in faces for v in face[1]])     # (C,)
     corner_normal = np.array([n for face in faces for n in face[2]])     # (C,), -1: none
+    corner_uv = np.array([n for face in faces for n in face[6]])         # (C,), -1: none
     corner_face = np.repeat(np.arange(len(faces)), size)                 # (C,)
     line, material, group, smoothing = (np.array([face[k] for face in faces])
                                         for k in (0, 3, 4, 5))
@@ -254,7 +267,11 @@ def build_mesh(path, positions, normals_read, faces, materials, groups, mtllibs,
     triangles = triangles[keep]
     normals, sources = corner_normals(triangles, corner_normal[corner], smoothed[corner],
                                       smooth[corner], normals_read)
-    return ObjMesh(triangles, normals, material[face], group[face], line[face],
+    uv_index = corner_uv[corner]                                          # (t, 3)
+    has_uv = np.all(uv_index >= 0, axis=1)
+    uv = np.zeros(uv_index.shape + (2,))
+    uv[has_uv] = uv_read[uv_index[has_uv]]
+    return ObjMesh(triangles, normals, uv, has_uv, material[face], group[face], line[face],
                    tuple(materials), tuple(groups), tuple(mtllibs), sources, dict(left_out))
 
 

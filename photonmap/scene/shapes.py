@@ -141,12 +141,16 @@ def mesh_path(path, entry, file):
 
 
 def obj_summary(mesh):
-    """What an OBJ held, in a line: triangles, faces, groups, normals, what was left out."""
+    """What an OBJ held, in a line: triangles, faces, groups, normals, texture
+    coordinates, what was left out."""
     faces = len(np.unique(mesh.line))
     sources = ", ".join(f"{count:,} {source}" for source, count in mesh.normal_sources.items())
     text = (f"{len(mesh.triangles):,} triangles from {faces:,} faces in "
             f"{len(mesh.group_names)} group(s) ({', '.join(mesh.group_names)}); corner "
             f"normals: {sources}")
+    if np.any(mesh.has_uv):
+        text += (f"; texture coordinates (vt) on {int(mesh.has_uv.sum()):,} of "
+                 f"{len(mesh.has_uv):,} triangles")
     if mesh.left_out:
         text += "; left out: " + ", ".join(f"{count:,} {what}"
                                            for what, count in mesh.left_out.items())
