@@ -265,7 +265,8 @@ def test_mtl_keys_as_written():
     assert np.array_equal(matte.glossy, [0.2] * 3)
     assert matte.roughness == pytest.approx(np.sqrt(2 / 52), rel=1e-15)
     assert not any(read[name][0].glossy.any() for name in expected if name != "matte")
-    assert read["matte"][2] == ["Ka", "map_Kd"]
+    # map_Kd is read, not left out here: obj_materials places it or says why it cannot
+    assert read["matte"][2] == ["Ka"]
     assert read["tr_glass"][2] == ["bump"]
     assert not any(read[name][2] for name in ("mirror", "clear_glass", "lamp"))
 
@@ -421,7 +422,7 @@ def test_the_plan_says_what_was_read(tmp_path, capsys):
                      "read: shapes[0] (things): things/white: 2 triangles, diffuse + "
                      "glossy (GGX alpha 0.2182 from Ns 40 in things.mtl; Kd + Ks = 1.3 1.2 "
                      "1.1 exceeds 1 in red, green, blue: both scaled down to sum to 1 there) "
-                     "(left out: map_Kd)",
+                     "(left out: map_Kd wood.png (no face of it has texture coordinates, vt))",
                      "things/chrome: 2 triangles, diffuse + mirror",
                      "things/glass: 2 triangles, glass (left out: Ks (glass reflects as "
                      "Fresnel says))",

@@ -1,15 +1,20 @@
 """Textures (photonmap/scene/texture.py): sRGB decoding, the bilinear look-up that wraps
-around, texture coordinates on triangles, and image files that cannot be read.
+around, texture coordinates on triangles, image files that cannot be read, and the MTL
+maps that name them (photonmap/scene/mtl.py).
 
 The expected values are worked out by hand from the texels written, with the look-up's
 convention: the centre of texel (column i, row j) of a W x H image, row 0 at its top, is
 at u = (i + 1/2) / W, v = 1 - (j + 1/2) / H.
 """
 
+import re
+
 import numpy as np
 import pytest
 from PIL import Image
 
+from photonmap.scene import SceneError
+from photonmap.scene.mtl import find_texture, material_maps, mtl_material, read_map
 from photonmap.scene.texture import (Texture, TextureError, read_texture, srgb_to_linear,
                                      texture_coordinates)
 from photonmap.support.image import linear_to_srgb
@@ -168,3 +173,68 @@ def test_texture_coordinates_interpolate_the_corners():
     found = texture_coordinates(corner_uv, triangle, b1, b2)
     np.testing.assert_allclose(found, [[0.25, 0.5], [0.2, 0.4], [0.6, 0.4],
                                        [0.2 + 0.5 * 0.4, 0.4 + 0.25 * 0.8]], rtol=1e-15)
+
+
+# MTL texture maps (photonmap/scene/mtl.py)
+
+@pytest.mark.parametrize("written, expected", [
+    ("wood.png", ("wood.png", [])),
+    ("-s 2 2 1 -clamp on wood grain.png", ("wood grain.png", ["-s", "-clamp"])),
+    ("-o 0.5 -bm 1 -imfchan l maps/x.png", ("maps/x.png", ["-o", "-bm", "-imfchan"])),
+    ("-mm 0 1 -t 0.1 0.2 -texres 512 -blendu off -blendv on -boost 2 -cc off c.jpg",
+     ("c.jpg", ["-mm", "-t", "-texres", "-blendu", "-blendv", "-boost", "-cc"])),
+    ("-clamp on", ("", ["-clamp"])),
+])
+def test_map_statements_give_their_file_after_the_options(written, expected):
+    assert read_map(written.split()) == expected
+
+
+def test_maps_are_found_beside_the_mtl_as_written_or_by_their_bare_name(tmp_path):
+    (tmp_path / "maps").mkdir()
+    Image.fromarray(np.zeros((2, 2, 3), np.uint8)).save(tmp_path / "maps" / "a.png")
+    Image.fromarray(np.zeros((2, 2, 3), np.uint8)).save(tmp_path / "b.png")
+    mtl_file = tmp_path / "scene.mtl"
+    assert find_texture(mtl_file, "maps/a.png") == tmp_path / "maps" / "a.png"
+    assert find_texture(mtl_file, "maps\\a.png") == tmp_path / "maps" / "a.png"
+    assert find_texture(mtl_file, "C:\\Users\\someone\\b.png") == tmp_path / "b.png"
+    assert find_texture(mtl_file, "/elsewhere/b.png") == tmp_path / "b.png"
+    assert find_texture(mtl_file, "maps/c.png") == tmp_path / "maps" / "c.png"   # missing
+
+
+def test_material_maps_read_kd_ks_and_ns(tmp_path):
+    pixels = np.array([[[255, 128, 0], [10, 20, 30]]], dtype=np.uint8)
+    Image.fromarray(pixels).save(tmp_path / "colour.png")
+    keys = {"Kd": ["1", "1", "1"], "map_Kd": ["-s", "2", "2", "colour.png"],
+            "map_Ks": ["colour.png"], "map_Ns": ["colour.png"], "map_d": ["colour.png"]}
+    maps = material_maps("scene.toml", "shapes[0].file", tmp_path / "m.mtl", "wood", keys)
+    assert set(maps) == {"Kd", "Ks", "Ns"}                  # map_d is left out
+    kd, options = maps["Kd"]
+    assert options == ["-s"] and kd.describe() == "colour.png (2x1, sRGB)"
+    np.testing.assert_allclose(kd.texels, srgb_to_linear(pixels / 255.0), rtol=1e-6)
+    np.testing.assert_allclose(maps["Ns"][0].texels, pixels / 255.0, rtol=1e-6)  # a number
+    assert maps["Ks"][0].srgb and not maps["Ns"][0].srgb
+
+
+@pytest.mark.parametrize("words, reason", [
+    (["missing.png"], "texture file not found: .*missing.png"),
+    (["notes.png"], "notes.png: not an image Pillow reads"),
+    (["-clamp", "on"], "names no image file"),
+])
+def test_material_maps_that_cannot_be_read_are_refused_in_a_line(tmp_path, words, reason):
+    (tmp_path / "notes.png").write_text("not an image")
+    with pytest.raises(SceneError) as error:
+        material_maps("scene.toml", "shapes[0].file", tmp_path / "m.mtl", "wood",
+                      {"Kd": ["0.5"], "map_Kd": words})
+    message = str(error.value)
+    assert message.startswith(f"scene.toml: shapes[0].file: {tmp_path / 'm.mtl'}: material "
+                              f"wood: map_Kd {' '.join(words)}: ")
+    assert re.search(reason, message) and "\n" not in message
+
+
+def test_a_map_without_kd_is_the_reflectance_itself():
+    # The map multiplies Kd; with no Kd written the map is rho_d (Kd 1), where a material
+    # with neither gets the grey 0.8 of materials the files do not define
+    textured, _, _ = mtl_material("scene.toml", "shapes[0]", "wood", {"map_Kd": ["w.png"]})
+    plain, _, left_out = mtl_material("scene.toml", "shapes[0]", "grey", {"map_d": ["d.png"]})
+    assert np.array_equal(textured.diffuse, [1.0, 1.0, 1.0])
+    assert np.array_equal(plain.diffuse, [0.8, 0.8, 0.8]) and left_out == ["map_d"]

@@ -2,19 +2,30 @@
 
 ``newmtl name`` starts a material; of its keys, ``Kd``, ``Ks``, ``Ke``, ``Ni``, ``d``,
 ``Tr``, ``Tf`` and ``illum`` are read, and ``Ns`` where ``Ks`` is a glossy highlight
-(:func:`mtl_material` says how). Every other key (``Ka``, the texture maps ``map_*``,
-``bump``, ...) is left out, and the note on each material says which.
+(:func:`mtl_material` says how), and the texture maps ``map_Kd``, ``map_Ks`` and
+``map_Ns`` (:func:`material_maps`). Every other key (``Ka``, the other maps ``map_Ka``,
+``map_d``, ``bump``, ...) is left out, and the note on each material says which.
 """
+
+from pathlib import Path
 
 import numpy as np
 
 from .checks import MIN_ROUGHNESS, read_material
 from .model import SceneError
-from .obj import NO_MATERIAL, read_statements
+from .obj import NO_MATERIAL, is_number, read_statements
+from .texture import TextureError, read_texture
 
 MTL_KEYS = ("kd", "ks", "ke", "ni", "d", "tr", "tf", "illum")       # what is read (and Ns
                                                                     # with a glossy Ks)
 DEFAULT_DIFFUSE = 0.8          # Kd of a material the files do not define
+# The texture maps read: each multiplies its key ("the map_Kd value is multiplied by the
+# Kd value"), and is decoded from sRGB if it is a colour
+MAP_KEYS = {"map_kd": ("Kd", True), "map_ks": ("Ks", True), "map_ns": ("Ns", False)}
+# A map statement's options (MTL specification), each with how many words it takes
+# (-o, -s and -t take 1 to 3 numbers); they are read over and left out
+MAP_OPTIONS = {"-blendu": 1, "-blendv": 1, "-bm": 1, "-boost": 1, "-cc": 1, "-clamp": 1,
+               "-imfchan": 1, "-mm": 2, "-o": 3, "-s": 3, "-t": 3, "-texres": 1}
 
 
 def read_mtl(path):
@@ -71,7 +82,8 @@ def mtl_material(path, entry, name, keys, source=None):
     written = keys
     keys = {key.lower(): value for key, value in keys.items()}
     try:
-        kd = mtl_numbers(keys, "kd", [DEFAULT_DIFFUSE] * 3)
+        # Kd multiplies map_Kd: where a map is given without Kd, the map is rho_d
+        kd = mtl_numbers(keys, "kd", [1.0 if "map_kd" in keys else DEFAULT_DIFFUSE] * 3)
         ks = mtl_numbers(keys, "ks", [0.0] * 3)
         ke = mtl_numbers(keys, "ke", [0.0] * 3)
         tf = mtl_numbers(keys, "tf", [1.0] * 3)
@@ -83,7 +95,7 @@ def mtl_material(path, entry, name, keys, source=None):
                                       f"({error})") from None
     table = {"diffuse": kd, "emission": ke, "ior": ni}
     glossy_note = ""
-    left_out = [key for key in written if key.lower() not in MTL_KEYS]
+    left_out = [key for key in written if key.lower() not in MTL_KEYS + tuple(MAP_KEYS)]
     if illum in (4, 6, 7) or d < 1.0 or tr > 0.0:
         transparency = 1.0 - d if d < 1.0 else (tr if tr > 0.0 else 1.0)
         table["transmission"] = [transparency * t for t in tf]
@@ -135,6 +147,69 @@ def mtl_glossy(path, entry, name, keys, table, ks, left_out, source):
     return words
 
 
+def read_map(words):
+    """A map statement's words as (the image file as written, [options left out]).
+
+    ``map_Kd -s 2 2 1 -clamp on wood grain.png`` gives ``("wood grain.png", ["-s",
+    "-clamp"])``: the options come first, the file name is the rest (it may hold spaces).
+    """
+    options = []
+    rest = list(words)
+    while rest and rest[0].lower() in MAP_OPTIONS:
+        option = rest.pop(0).lower()
+        options.append(option)
+        taken = 0
+        while rest and taken < MAP_OPTIONS[option] and (
+                option not in ("-o", "-s", "-t") or is_number(rest[0])):
+            rest.pop(0)
+            taken += 1
+    return " ".join(rest), options
+
+
+def find_texture(mtl_file, written):
+    """The image file a map names: beside the MTL file, as written (a Windows ``\\`` read
+    as ``/``), else its bare file name beside the MTL file (archives often carry the path
+    of the machine that wrote them). The first candidate if neither exists."""
+    name = written.replace("\\", "/")
+    candidates = [Path(mtl_file).parent / name, Path(mtl_file).parent / Path(name).name]
+    return next((candidate for candidate in candidates if candidate.is_file()), candidates[0])
+
+
+def material_maps(path, entry, mtl_file, name, keys):
+    """The texture maps one MTL material names, read: {"Kd" | "Ks" | "Ns": (Texture,
+    [options left out])}.
+
+    Raises
+    ------
+    SceneError
+        naming the scene file and entry, then the MTL file, the material and the map,
+        and the reason, for a map without a file name and for an image file that is
+        missing or cannot be read.
+    """
+    maps = {}
+    for key, words in keys.items():
+        if key.lower() not in MAP_KEYS:
+            continue
+        what, srgb = MAP_KEYS[key.lower()]
+        written, options = read_map(words)
+        where = f"{mtl_file}: material {name}: {key} {' '.join(words)}"
+        if not written:
+            raise SceneError(path, entry, f"{where}: names no image file")
+        try:
+            texture = read_texture(find_texture(mtl_file, written), srgb=srgb)
+        except TextureError as error:
+            raise SceneError(path, entry, f"{where}: {error}") from None
+        maps[what] = (texture, options)
+    return maps
+
+
+def unplaced_maps(keys):
+    """What is said of the maps of a material none of whose faces has texture coordinates
+    (``vt``): nowhere to place them, so they are left out, each with its file."""
+    return [f"{key} {read_map(words)[0]} (no face of it has texture coordinates, vt)"
+            for key, words in keys.items() if key.lower() in MAP_KEYS]
+
+
 def obj_materials(path, entry, obj_file, mesh):
     """The Materials of an OBJ's material names, from its MTL files, and what was read.
 
@@ -162,10 +237,12 @@ def obj_materials(path, entry, obj_file, mesh):
         notes.append(f"{obj_file.name} names no MTL file (mtllib)")
     materials = []
     descriptions = []
-    for name in mesh.material_names:
+    for number, name in enumerate(mesh.material_names):
         if name in defined:
             material, kind, left_out = mtl_material(path, entry, name, defined[name],
                                                     source[name])
+            if not np.any(mesh.has_uv[mesh.material == number]):
+                left_out += unplaced_maps(defined[name])
             description = kind + (f" (left out: {', '.join(left_out)})" if left_out else "")
         else:
             material = read_material(path, entry, name, {"diffuse": DEFAULT_DIFFUSE})
