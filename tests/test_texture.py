@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from photonmap.scene import SceneError
+from photonmap.scene import SceneError, shapes
 from photonmap.scene.mtl import find_texture, material_maps, mtl_material, read_map
 from photonmap.scene.texture import (Texture, TextureError, read_texture, srgb_to_linear,
                                      texture_coordinates)
@@ -238,3 +238,47 @@ def test_a_map_without_kd_is_the_reflectance_itself():
     plain, _, left_out = mtl_material("scene.toml", "shapes[0]", "grey", {"map_d": ["d.png"]})
     assert np.array_equal(textured.diffuse, [1.0, 1.0, 1.0])
     assert np.array_equal(plain.diffuse, [0.8, 0.8, 0.8]) and left_out == ["map_d"]
+
+
+# Texture coordinates of the scene file's shapes (photonmap/scene/shapes.py)
+
+def test_the_rectangle_and_the_cube_take_the_square_upright():
+    triangles, _ = shapes.rectangle_geometry()
+    uv = shapes.rectangle_uv()
+    np.testing.assert_array_equal(uv, (triangles[:, :, :2] + 1.0) / 2.0)
+    assert uv.min() == 0.0 and uv.max() == 1.0
+    # Each face of the cube is the square turned: its corners take the square's uv
+    cube, _ = shapes.cube_geometry()
+    cube_uv = shapes.cube_uv()
+    assert cube_uv.shape == (12, 3, 2) and len(cube) == 12
+    for face in range(6):
+        np.testing.assert_array_equal(cube_uv[2 * face:2 * face + 2], uv)
+
+
+def test_the_sphere_takes_latitude_and_longitude_without_a_seam():
+    triangles, _ = shapes.sphere_geometry(3)
+    uv = shapes.sphere_uv(triangles)
+    centre = triangles.mean(axis=1)
+    centre = centre / np.linalg.norm(centre, axis=1, keepdims=True)
+    # At each triangle's centre the interpolated v is the latitude's, and the u is the
+    # longitude's up to whole turns (the texture wraps): a few thousandths at 3
+    # subdivisions, the chord's error; no triangle straddles the seam or a pole wrongly
+    mean_uv = uv.mean(axis=1)
+    latitude = 0.5 + np.arcsin(centre[:, 1]) / np.pi
+    longitude = 0.5 + np.arctan2(centre[:, 0], centre[:, 2]) / (2 * np.pi)
+    turns = mean_uv[:, 0] - longitude
+    polar = np.abs(centre[:, 1]) > 0.99
+    assert np.max(np.abs(mean_uv[:, 1] - latitude)) < 0.01
+    assert np.max(np.abs(turns[~polar] - np.round(turns[~polar]))) < 0.01
+    assert np.max(uv[:, :, 0].max(axis=1) - uv[:, :, 0].min(axis=1)) < 0.2
+    assert np.all(uv[:, :, 1] >= 0.0) and np.all(uv[:, :, 1] <= 1.0)
+
+
+def test_a_mirroring_transform_keeps_each_corner_its_coordinates():
+    triangles, normals = shapes.rectangle_geometry()
+    uv = shapes.rectangle_uv()
+    mirror = np.diag([-1.0, 1.0, 1.0, 1.0])
+    placed, _, placed_uv = shapes.place(triangles, normals, mirror, uv)
+    # The winding is flipped back (corners 1 and 2 swap): each corner keeps its uv
+    np.testing.assert_array_equal(placed[:, 1, 0], -triangles[:, 2, 0])
+    np.testing.assert_array_equal(placed_uv, uv[:, [0, 2, 1]])

@@ -133,12 +133,12 @@ def shape_parts(path, entry_name, entry, shape_name, materials, material_index):
     per MTL material, and its materials join the scene's (``materials`` and
     ``material_index`` grow)."""
     if not is_obj_with_mtl(entry):
-        triangles, normals, material, notes = read_shape(path, entry_name, entry,
-                                                         material_index)
+        triangles, normals, _, _, material, notes = read_shape(path, entry_name, entry,
+                                                               material_index)
         return [(shape_name, triangles, normals, material)], notes
     obj_parts, notes = obj_shape_parts(path, entry_name, entry, shape_name)
     parts = []
-    for part_name, material, triangles, normals in obj_parts:
+    for part_name, material, triangles, normals, _, _ in obj_parts:
         material_index[part_name] = len(materials)
         materials.append(replace(material, name=part_name))
         parts.append((part_name, triangles, normals, material_index[part_name]))

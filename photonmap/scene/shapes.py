@@ -1,6 +1,9 @@
 """Shapes: rectangles, cubes, spheres and meshes as triangles, placed by T R S or a matrix.
 
-Each shape gives triangles (t, 3, 3) and vertex normals (t, 3, 3) before it is placed.
+Each shape gives triangles (t, 3, 3), vertex normals (t, 3, 3) and each corner's texture
+coordinates (t, 3, 2) before it is placed, the coordinates where the shape has a natural
+parameterisation (:func:`rectangle_uv`, :func:`sphere_uv`; an OBJ's ``vt``) and a
+(t,) bool saying which triangles have them.
 """
 
 from pathlib import Path
@@ -67,6 +70,13 @@ def rectangle_geometry():
     return triangles, normals
 
 
+def rectangle_uv():
+    """(2, 3, 2): the square's texture coordinates, ``(u, v) = ((x + 1) / 2, (y + 1) / 2)``:
+    the image upright on the square seen from its front (+z), (0, 0) at (-1, -1)."""
+    triangles, _ = rectangle_geometry()
+    return 0.5 * (triangles[:, :, :2] + 1.0)
+
+
 def cube_geometry():
     """The cube [-1, 1]^3 with outward normals: six rectangles, flat-shaded."""
     square, _ = rectangle_geometry()
@@ -82,6 +92,12 @@ def cube_geometry():
     return triangles, normals
 
 
+def cube_uv():
+    """(12, 3, 2): each face of the cube takes the square's coordinates (:func:`rectangle_uv`),
+    turned with it."""
+    return np.tile(rectangle_uv(), (6, 1, 1))
+
+
 def sphere_geometry(subdivisions):
     """An icosphere of radius 1 whose vertex normals are its vertex positions (smooth)."""
     import trimesh
@@ -92,18 +108,42 @@ def sphere_geometry(subdivisions):
     return triangles, normals
 
 
+def sphere_uv(triangles):
+    """(t, 3, 2): latitude and longitude on the unit sphere, its poles on the y axis.
+
+    ``u = 1/2 + atan2(x, z) / (2 pi)`` around (the image's middle faces +z, its edges meet
+    at -z), ``v = 1/2 + asin(y) / pi`` up (the image's top at the north pole). A triangle
+    across the seam takes u + 1 at its corners on the u < 1/2 side (the texture wraps
+    around, so it reads the same there); a corner at a pole, which has no longitude,
+    takes the mean u of its triangle's other corners. Within a triangle the coordinates
+    are interpolated linearly, as on any mesh.
+    """
+    y = triangles[:, :, 1]
+    u = 0.5 + np.arctan2(triangles[:, :, 0], triangles[:, :, 2]) / (2.0 * np.pi)   # (t, 3)
+    v = 0.5 + np.arcsin(np.clip(y, -1.0, 1.0)) / np.pi
+    pole = np.abs(y) > 1.0 - 1e-12
+    spread = np.where(pole, -1.0, u).max(axis=1) - np.where(pole, 2.0, u).min(axis=1)
+    u = np.where((spread > 0.5)[:, None] & (u < 0.5), u + 1.0, u)
+    others = np.where(pole, 0.0, u).sum(axis=1) / np.maximum(np.sum(~pole, axis=1), 1)
+    u = np.where(pole, others[:, None], u)
+    return np.stack([u, v], axis=2)
+
+
 def mesh_geometry(path, entry, file):
-    """A mesh file's triangles and vertex normals, and a note on what was read.
+    """A mesh file's triangles, vertex normals, texture coordinates (and which triangles
+    have them), and a note on what was read.
 
     An OBJ is read by :func:`photonmap.scene.obj.read_obj` (exactly as written); any
-    other format trimesh loads takes trimesh's vertex normals.
+    other format trimesh loads takes trimesh's vertex normals, and no texture
+    coordinates.
     """
     import trimesh
 
     mesh_file = mesh_path(path, entry, file)
     if mesh_file.suffix.lower() == ".obj":
         mesh = scene_obj(path, entry, mesh_file)
-        return mesh.triangles, mesh.normals, [f"{mesh_file.name}: " + obj_summary(mesh)]
+        return (mesh.triangles, mesh.normals, mesh.uv, mesh.has_uv,
+                [f"{mesh_file.name}: " + obj_summary(mesh)])
     try:
         mesh = trimesh.load(mesh_file, force="mesh", process=False)
     except Exception as error:  # trimesh raises many kinds; report them in one line
@@ -119,8 +159,9 @@ def mesh_geometry(path, entry, file):
     if not np.any(keep):
         raise SceneError(path, f"{entry}.file", f"{mesh_file}: every triangle has zero area")
     normals = np.asarray(mesh.vertex_normals, dtype=np.float64)[faces[keep]]
-    return vertices[faces[keep]], normals, [f"{mesh_file.name}: {int(keep.sum()):,} "
-                                             "triangles (trimesh)"]
+    count = int(keep.sum())
+    return (vertices[faces[keep]], normals, np.zeros((count, 3, 2)), np.zeros(count, bool),
+            [f"{mesh_file.name}: {count:,} triangles (trimesh)"])
 
 
 def scene_obj(path, entry, obj_file):
@@ -163,9 +204,10 @@ def obj_shape_parts(path, entry, table, shape_name):
     Returns
     -------
     (parts, notes): parts is [(part name ``shape_name/material``, Material, triangles
-    (t, 3, 3), normals (t, 3, 3))] in the order the file first uses each material; notes
-    are lines saying what was read: :func:`obj_summary`, the MTL files, and a line per
-    part (its triangles, how its material was read, what was left out).
+    (t, 3, 3), normals (t, 3, 3), texture coordinates (t, 3, 2), has_uv (t,))] in the
+    order the file first uses each material; notes are lines saying what was read:
+    :func:`obj_summary`, the MTL files, and a line per part (its triangles, how its
+    material was read, what was left out).
     """
     check_keys(path, entry, table, SHAPE_KEYS)
     obj_file = mesh_path(path, entry, table["file"])
@@ -179,7 +221,8 @@ def obj_shape_parts(path, entry, table, shape_name):
         if np.any(mine):
             part_name = f"{shape_name}/{name}"
             parts.append((part_name, material) + place(mesh.triangles[mine],
-                                                       mesh.normals[mine], matrix))
+                                                       mesh.normals[mine], matrix,
+                                                       mesh.uv[mine]) + (mesh.has_uv[mine],))
             count = int(mine.sum())
             notes.append(f"{part_name}: {count:,} triangle{'s' * (count != 1)}, "
                          f"{descriptions[number]}")
@@ -187,7 +230,8 @@ def obj_shape_parts(path, entry, table, shape_name):
 
 
 def read_shape(path, entry, table, material_index):
-    """A shape of the scene file: (triangles, normals, material index, notes), placed."""
+    """A shape of the scene file, placed: (triangles, normals, texture coordinates, has_uv,
+    material index, notes)."""
     check_keys(path, entry, table, SHAPE_KEYS)
     kind = table.get("type")
     if kind not in ("rectangle", "cube", "sphere", "mesh"):
@@ -202,12 +246,15 @@ def read_shape(path, entry, table, material_index):
     notes = []
     if kind == "rectangle":
         triangles, normals = rectangle_geometry()
+        uv = rectangle_uv()
     elif kind == "cube":
         triangles, normals = cube_geometry()
+        uv = cube_uv()
     elif kind == "sphere":
         subdivisions = read_number(path, f"{entry}.subdivisions",
                                    table.get("subdivisions", 4), 0, 7, integer=True)
         triangles, normals = sphere_geometry(subdivisions)
+        uv = sphere_uv(triangles)
         radius = read_number(path, f"{entry}.radius", table.get("radius", 1.0), 0.0)
         if radius <= 0:
             raise SceneError(path, f"{entry}.radius", "must be positive")
@@ -216,14 +263,17 @@ def read_shape(path, entry, table, material_index):
     else:
         if "file" not in table:
             raise SceneError(path, f"{entry}.file", "missing: a mesh shape needs a file")
-        triangles, normals, notes = mesh_geometry(path, entry, table["file"])
+        triangles, normals, uv, has_uv, notes = mesh_geometry(path, entry, table["file"])
         notes = [f"{note}; material {table['material']} from the scene file"
                  for note in notes]
-    return place(triangles, normals, matrix) + (material, notes)
+    if kind != "mesh":
+        has_uv = np.ones(len(triangles), dtype=bool)
+    return place(triangles, normals, matrix, uv) + (has_uv, material, notes)
 
 
-def place(triangles, normals, matrix):
-    """Apply a 4x4 matrix to triangles and (by its inverse transpose) to their normals.
+def place(triangles, normals, matrix, uv):
+    """Apply a 4x4 matrix to triangles and (by its inverse transpose) to their normals;
+    the corners' texture coordinates ``uv`` (t, 3, 2) go with their corners.
 
     A mirroring matrix (negative determinant) would turn the triangles inside out, so
     their winding is flipped back: the geometric normal keeps pointing outward.
@@ -238,7 +288,8 @@ def place(triangles, normals, matrix):
     if np.linalg.det(linear) < 0:
         placed = placed[:, [0, 2, 1]]
         placed_normals = placed_normals[:, [0, 2, 1]]
-    return placed, placed_normals
+        uv = uv[:, [0, 2, 1]]
+    return placed, placed_normals, uv
 
 
 def make_area_light(path, entry, name, triangles, radiance):
