@@ -12,16 +12,24 @@ written (linear RGB, float32, (height, width, 3), row 0 at the top), and the rel
 between the means of the even and the odd runs, divided by 4, estimates the reference's
 own relative MSE against the truth. Both are printed; the README beside each file keeps
 them.
+
+The textured scenes (``MITSUBA_READS_THE_OBJ``) are not converted whole: the textured OBJ
+is read by Mitsuba's own OBJ reader and its ``map_Kd`` image by Mitsuba's ``bitmap``
+texture (``twosided`` ``diffuse``, flat normals), so the texture coordinates, their v
+direction, the sRGB decoding and the bilinear wrapping look-up are Mitsuba's, not
+photonmap's; the rest of the scene is converted as above.
 """
 
 import argparse
 import time
+import tomllib
 from pathlib import Path
 
 import numpy as np
 
 from photonmap.measure import mitsuba
-from photonmap.scene import load_scene
+from photonmap.scene import load_scene, scene_from_dict
+from photonmap.scene.mtl import find_texture, read_map, read_mtl
 from photonmap.support.image import relative_mse
 
 DATA = Path(__file__).resolve().parent
@@ -32,7 +40,41 @@ REFERENCES = {   # name: (scene, file written, width, height)
                     DATA / "obj" / "cornell_box-mitsuba.npy", 128, 128),
     "cornell-spheres": ("cornell-spheres", DATA / "cornell-spheres-128.npy", 128, 128),
     "cornell-glossy": (DATA / "cornell-glossy.toml", DATA / "cornell-glossy-128.npy", 128, 128),
+    "textured-box": (DATA / "obj" / "textured-box.toml",
+                     DATA / "obj" / "textured-box-mitsuba.npy", 128, 128),
+    "textured-box-flat": (DATA / "obj" / "textured-box-flat.toml",
+                          DATA / "obj" / "textured-box-flat-mitsuba.npy", 128, 128),
 }
+MITSUBA_READS_THE_OBJ = {"textured-box", "textured-box-flat"}
+
+
+def obj_read_by_mitsuba(toml_file, width, height):
+    """The Mitsuba scene of a TOML scene whose ``mesh`` shape is an OBJ of one material:
+    Mitsuba reads that OBJ itself, with a bitmap texture of its MTL's ``map_Kd`` (or the
+    scene file's flat colour, where the shape names a TOML material); photonmap
+    converts the other shapes."""
+    with open(toml_file, "rb") as file:
+        data = tomllib.load(file)
+    (mesh,) = [shape for shape in data["shapes"] if shape["type"] == "mesh"]
+    assert not set(mesh) & {"translate", "rotate", "scale", "matrix"}   # placed as written
+    rest = dict(data, shapes=[shape for shape in data["shapes"] if shape is not mesh])
+    rest["materials"] = {name: table for name, table in data["materials"].items()
+                         if name != mesh.get("material")}
+    result = mitsuba.scene_dict(scene_from_dict(rest, path=toml_file), width=width,
+                                height=height)
+    obj_file = Path(toml_file).parent / mesh["file"]
+    if "material" in mesh:
+        reflectance = mitsuba.rgb(data["materials"][mesh["material"]]["diffuse"])
+    else:
+        mtl_file = obj_file.parent / "textured-box.mtl"
+        ((name, keys),) = read_mtl(mtl_file).items()
+        assert keys["Kd"] == ["1", "1", "1"]           # the map is the reflectance itself
+        image = find_texture(mtl_file, read_map(keys["map_Kd"])[0])
+        reflectance = {"type": "bitmap", "filename": str(image)}   # bilinear, repeat, sRGB
+    result["mesh-obj"] = {"type": "obj", "filename": str(obj_file), "face_normals": True,
+                          "bsdf": {"type": "twosided", "bsdf": {
+                              "type": "diffuse", "reflectance": reflectance}}}
+    return result
 
 
 def main():
@@ -43,7 +85,10 @@ def main():
     arguments = parser.parse_args()
     for name in arguments.names:
         scene_name, out, width, height = REFERENCES[name]
-        loaded = mitsuba.load(load_scene(scene_name), width=width, height=height)
+        if name in MITSUBA_READS_THE_OBJ:
+            loaded = mitsuba.load(obj_read_by_mitsuba(scene_name, width, height))
+        else:
+            loaded = mitsuba.load(load_scene(scene_name), width=width, height=height)
         start = time.perf_counter()
         images = [mitsuba.render(loaded, arguments.spp // arguments.runs, seed=seed)[0]
                   for seed in range(arguments.runs)]
