@@ -5,11 +5,13 @@ Each reader names the file and the entry it reads, so that a bad value is refuse
 """
 
 import math
+from pathlib import Path
 
 import numpy as np
 
 from ..support.camera import Camera
 from .model import Material, PointLight, SceneError
+from .texture import TextureError, read_texture
 
 
 MIN_ROUGHNESS = 1e-3    # a glossy lobe's alpha (photonmap/glossy.py): below, a mirror
@@ -17,7 +19,7 @@ MAX_ROUGHNESS = 1.0
 
 
 MATERIAL_KEYS = {"diffuse", "specular", "transmission", "ior", "emission", "glossy",
-                 "roughness"}
+                 "roughness", "texture"}
 
 
 SHAPE_KEYS = {"name", "type", "material", "translate", "rotate", "scale", "matrix",
@@ -133,12 +135,16 @@ def read_material(path, entry, name, table):
 
     ``glossy`` (rho_g, a GGX lobe: :mod:`photonmap.glossy`) needs ``roughness``, GGX's
     alpha in [0.001, 1], and goes with a diffuse part only (not with specular or
-    transmission: a surface has its diffuse part and at most one other lobe).
+    transmission: a surface has its diffuse part and at most one other lobe). A
+    ``texture`` (an image file, relative to the scene file) makes the diffuse reflectance
+    ``diffuse * T(u, v)`` (:mod:`photonmap.scene.texture`), ``diffuse`` 1 if not given.
     """
     check_keys(path, entry, table, MATERIAL_KEYS)
+    texture = read_material_texture(path, f"{entry}.texture", table.get("texture"))
     colours = {}
     for key in ("diffuse", "specular", "transmission", "glossy"):
-        colour = read_vector(path, f"{entry}.{key}", table.get(key, 0.0), broadcast=True)
+        default = 1.0 if key == "diffuse" and texture is not None else 0.0
+        colour = read_vector(path, f"{entry}.{key}", table.get(key, default), broadcast=True)
         if np.any(colour < 0) or np.any(colour > 1):
             raise SceneError(path, f"{entry}.{key}",
                              f"reflectance must lie in [0, 1], not {table[key]!r}")
@@ -156,7 +162,7 @@ def read_material(path, entry, name, table):
     if np.any(emission < 0):
         raise SceneError(path, f"{entry}.emission", "radiance must not be negative")
     return Material(name, colours["diffuse"], colours["specular"], colours["transmission"],
-                    float(ior), emission, colours["glossy"], roughness)
+                    float(ior), emission, colours["glossy"], roughness, texture)
 
 
 def read_glossy(path, entry, table, colours):
@@ -173,6 +179,18 @@ def read_glossy(path, entry, table, colours):
         raise SceneError(path, f"{entry}.roughness", "missing: a glossy material needs its "
                                                      "roughness (GGX's alpha)")
     return roughness
+
+
+def read_material_texture(path, entry, value):
+    """The Texture a material's ``texture`` names (None if it names none)."""
+    if value is None:
+        return None
+    if not isinstance(value, str) or not value:
+        raise SceneError(path, entry, f"must be the name of an image file, not {value!r}")
+    try:
+        return read_texture(Path(path).parent / value)
+    except TextureError as error:
+        raise SceneError(path, entry, str(error)) from None
 
 
 def read_point_light(path, entry, table):

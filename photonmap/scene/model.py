@@ -35,6 +35,10 @@ class Material:
     glossy : (3,) float64, a glossy lobe's reflectance rho_g (p_g; beyond the lecture:
         photonmap/glossy.py)
     roughness : float, that lobe's width, GGX's alpha
+    texture : scene.texture.Texture or None, T: where a triangle has texture coordinates
+        the diffuse reflectance is ``diffuse * T(u, v)`` (MTL's map_Kd, a TOML texture)
+    glossy_texture, exponent_texture : Texture or None, MTL's map_Ks and map_Ns, read
+        and kept (they multiply Ks and Ns; no pass applies them)
     """
 
     name: str
@@ -45,6 +49,9 @@ class Material:
     emission: np.ndarray
     glossy: np.ndarray = field(default_factory=lambda: np.zeros(3))
     roughness: float = 1.0
+    texture: object = None
+    glossy_texture: object = None
+    exponent_texture: object = None
 
     @property
     def is_emissive(self):
@@ -117,6 +124,10 @@ class Scene:
     point_lights : tuple of PointLight
     render : dict, the scene's default render settings
     notes : tuple of str, what reading the files read, assumed and left out (a line each)
+    texture_uv : (m, 3, 2) float64 or None, the texture coordinates of each triangle's
+        corners; None where no triangle is textured
+    textured : (m,) bool or None, the triangle takes its material's texture (it has one,
+        and the triangle has texture coordinates); None where none does
     diffuse, specular, transmission, emission, glossy : (M, 3) float64, the materials as
         tables
     ior, roughness : (M,) float64
@@ -134,6 +145,8 @@ class Scene:
     point_lights: tuple
     render: dict = field(default_factory=dict)
     notes: tuple = ()
+    texture_uv: np.ndarray = None
+    textured: np.ndarray = None
 
     # The materials as tables, one row per material, made once
 
@@ -241,7 +254,8 @@ class Scene:
                 render[length] = render[length] * factor
         return Scene(self.name, self.path, camera, self.materials, self.shapes,
                      self.triangles * factor, self.vertex_normals, self.triangle_material,
-                     area_lights, point_lights, render, self.notes)
+                     area_lights, point_lights, render, self.notes, self.texture_uv,
+                     self.textured)
 
 
 def read_only(array):

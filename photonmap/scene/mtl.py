@@ -7,6 +7,7 @@
 ``map_d``, ``bump``, ...) is left out, and the note on each material says which.
 """
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -177,7 +178,7 @@ def find_texture(mtl_file, written):
 
 def material_maps(path, entry, mtl_file, name, keys):
     """The texture maps one MTL material names, read: {"Kd" | "Ks" | "Ns": (Texture,
-    [options left out])}.
+    the file name as written, [options left out])}.
 
     Raises
     ------
@@ -199,7 +200,7 @@ def material_maps(path, entry, mtl_file, name, keys):
             texture = read_texture(find_texture(mtl_file, written), srgb=srgb)
         except TextureError as error:
             raise SceneError(path, entry, f"{where}: {error}") from None
-        maps[what] = (texture, options)
+        maps[what] = (texture, written, options)
     return maps
 
 
@@ -208,6 +209,31 @@ def unplaced_maps(keys):
     (``vt``): nowhere to place them, so they are left out, each with its file."""
     return [f"{key} {read_map(words)[0]} (no face of it has texture coordinates, vt)"
             for key, words in keys.items() if key.lower() in MAP_KEYS]
+
+
+def textured_material(path, entry, mtl_file, name, keys, material, placed):
+    """The material with the maps its MTL entry names, and the words saying what was read.
+
+    ``placed`` (t,) bool: which of the material's triangles have texture coordinates; the
+    others take Kd alone, and the words say how many.
+    """
+    maps = material_maps(path, entry, mtl_file, name, keys)
+    if not maps:
+        return material, ""
+    said = []
+    for what, (texture, written, options) in maps.items():
+        found = "" if texture.file == mtl_file.parent / written else (
+            f", found as {texture.file.name} beside {mtl_file.name}")
+        text = f"map_{what} {written} ({texture.describe()}{found})"
+        text += " read, not applied" * (what != "Kd")
+        said.append(text + (f" (options left out: {' '.join(options)})" if options else ""))
+    if not np.all(placed):
+        said.append(f"on {int(placed.sum()):,} of its {len(placed):,} triangles (the others "
+                    "have no vt and take Kd alone)")
+    material = replace(material, texture=maps.get("Kd", (None,))[0],
+                       glossy_texture=maps.get("Ks", (None,))[0],
+                       exponent_texture=maps.get("Ns", (None,))[0])
+    return material, ", textured: " + "; ".join(said)
 
 
 def obj_materials(path, entry, obj_file, mesh):
@@ -230,7 +256,7 @@ def obj_materials(path, entry, obj_file, mesh):
         if mtl_file.exists():
             read = read_mtl(mtl_file)
             defined.update(read)
-            source.update(dict.fromkeys(read, mtl_file.name))
+            source.update(dict.fromkeys(read, mtl_file))
         else:
             notes.append(f"MTL file {library} not found beside {obj_file.name}")
     if not mesh.mtllibs:
@@ -240,8 +266,13 @@ def obj_materials(path, entry, obj_file, mesh):
     for number, name in enumerate(mesh.material_names):
         if name in defined:
             material, kind, left_out = mtl_material(path, entry, name, defined[name],
-                                                    source[name])
-            if not np.any(mesh.has_uv[mesh.material == number]):
+                                                    source[name].name)
+            placed = mesh.has_uv[mesh.material == number]
+            if np.any(placed):
+                material, said = textured_material(path, entry, source[name], name,
+                                                   defined[name], material, placed)
+                kind += said
+            else:
                 left_out += unplaced_maps(defined[name])
             description = kind + (f" (left out: {', '.join(left_out)})" if left_out else "")
         else:

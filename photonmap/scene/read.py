@@ -82,6 +82,8 @@ def scene_from_dict(data, path="<dict>"):
 
     triangles = []
     normals = []
+    uv = []
+    has_uv = []
     material_of = []
     shapes = []
     area_lights = []
@@ -97,11 +99,13 @@ def scene_from_dict(data, path="<dict>"):
         parts, shape_notes = shape_parts(path, entry_name, entry, shape_name, materials,
                                          material_index)
         notes += [f"{entry_name}: {note}" for note in shape_notes]
-        for part_name, part_triangles, part_normals, material in parts:
+        for part_name, part_triangles, part_normals, part_uv, part_has_uv, material in parts:
             count = len(part_triangles)
             shapes.append(Shape(part_name, entry["type"], material, start, start + count))
             triangles.append(part_triangles)
             normals.append(part_normals)
+            uv.append(part_uv)
+            has_uv.append(part_has_uv)
             material_of.append(np.full(count, material, dtype=np.int64))
             start += count
             if materials[material].is_emissive:
@@ -119,29 +123,30 @@ def scene_from_dict(data, path="<dict>"):
     render = data.get("render", {})
     check_keys(path, "render", render, RENDER_KEYS)
     check_render_settings(path, render)
+    texture_uv, textured, texture_notes = texture_arrays(
+        path, materials, len(data.get("materials", {})), shapes, uv, has_uv)
     return Scene(
         name=path.stem, path=path, camera=camera, materials=tuple(materials),
         shapes=tuple(shapes), triangles=np.concatenate(triangles),
         vertex_normals=np.concatenate(normals), triangle_material=np.concatenate(material_of),
         area_lights=tuple(area_lights), point_lights=tuple(point_lights), render=dict(render),
-        notes=tuple(notes))
+        notes=tuple(notes + texture_notes), texture_uv=texture_uv, textured=textured)
 
 
 def shape_parts(path, entry_name, entry, shape_name, materials, material_index):
-    """The parts of one [[shapes]] entry: [(name, triangles, normals, material index)]
-    and the notes its reading made. An OBJ that brings its own materials gives one part
-    per MTL material, and its materials join the scene's (``materials`` and
-    ``material_index`` grow)."""
+    """The parts of one [[shapes]] entry: [(name, triangles, normals, texture coordinates,
+    has_uv, material index)] and the notes its reading made. An OBJ that brings its own
+    materials gives one part per MTL material, and its materials join the scene's
+    (``materials`` and ``material_index`` grow)."""
     if not is_obj_with_mtl(entry):
-        triangles, normals, _, _, material, notes = read_shape(path, entry_name, entry,
-                                                               material_index)
-        return [(shape_name, triangles, normals, material)], notes
+        *geometry, notes = read_shape(path, entry_name, entry, material_index)
+        return [(shape_name, *geometry)], notes
     obj_parts, notes = obj_shape_parts(path, entry_name, entry, shape_name)
     parts = []
-    for part_name, material, triangles, normals, _, _ in obj_parts:
+    for part_name, material, *geometry in obj_parts:
         material_index[part_name] = len(materials)
         materials.append(replace(material, name=part_name))
-        parts.append((part_name, triangles, normals, material_index[part_name]))
+        parts.append((part_name, *geometry, material_index[part_name]))
     return parts, notes
 
 
@@ -150,6 +155,33 @@ def glossy_note(material):
     reflectance = " ".join(f"{value:g}" for value in material.glossy)
     return (f"materials.{material.name}: glossy lobe, GGX alpha {material.roughness:g} "
             f"(roughness), reflectance {reflectance} (glossy)")
+
+
+def texture_arrays(path, materials, scene_materials, shapes, uv, has_uv):
+    """The scene's texture coordinates (m, 3, 2) and which triangles take their material's
+    texture (m,) bool, both None if none does; and a note on each shape whose material is
+    one of the scene file's first ``scene_materials`` (an MTL's say their own) and has a
+    texture: where it was read from and on how many triangles (those without texture
+    coordinates take the diffuse reflectance alone)."""
+    has_uv = np.concatenate(has_uv)
+    textured = has_uv.copy()
+    notes = []
+    for shape in shapes:
+        if materials[shape.material].texture is None:
+            textured[shape.start:shape.stop] = False
+        elif shape.material < scene_materials:
+            placed = int(np.sum(has_uv[shape.start:shape.stop]))
+            texture = materials[shape.material].texture
+            written = (texture.file.relative_to(path.parent)
+                       if texture.file.is_relative_to(path.parent) else texture.file)
+            notes.append(f"{shape.name}: material {materials[shape.material].name}, texture "
+                         f"{written} ({texture.describe()}) on {placed:,} of its "
+                         f"{shape.stop - shape.start:,} triangles" + (
+                             " (the others have no texture coordinates: diffuse alone)"
+                             if placed < shape.stop - shape.start else ""))
+    if not np.any(textured):
+        return None, None, notes
+    return np.concatenate(uv), textured, notes
 
 
 def is_obj_with_mtl(entry):

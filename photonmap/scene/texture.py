@@ -69,8 +69,8 @@ class Texture:
         return self.texels.shape[0]
 
     def describe(self):
-        """``wood.png (64x32, sRGB)``: the file's name, its size and how it was read."""
-        return f"{self.file.name} ({self.width}x{self.height}, {'sRGB' if self.srgb else 'raw'})"
+        """``64x32 texels, sRGB``: its size and how its values were read."""
+        return f"{self.width}x{self.height} texels, {'sRGB' if self.srgb else 'raw'}"
 
     def lookup(self, uv):
         """T at texture coordinates ``uv`` (n, 2) float64: (n, 3) float64, bilinear
@@ -148,3 +148,45 @@ def texture_coordinates(corner_uv, triangle, u, v):
     b1 = np.asarray(u, dtype=np.float64)[:, None]
     b2 = np.asarray(v, dtype=np.float64)[:, None]
     return (1.0 - b1 - b2) * corners[:, 0] + b1 * corners[:, 1] + b2 * corners[:, 2]
+
+
+# The diffuse reflectance at hits: the one place every pass reads it
+
+def diffuse_reflectance(scene, triangle, u, v, material=None):
+    """rho_d at points on the scene's triangles: ``Kd`` of the material, times
+    ``T(u, v)`` where the triangle is textured. (n, 3) float64, a new array.
+
+    Parameters
+    ----------
+    scene : Scene
+    triangle : (n,) int, the triangles hit (no misses)
+    u, v : (n,) float, the hits' barycentrics (``Hits.u``, ``Hits.v``)
+    material : (n,) int or None, the triangles' materials, if the caller has them
+    """
+    if material is None:
+        material = np.take(scene.triangle_material, triangle)
+    reflectance = take(scene.diffuse, material)
+    if scene.textured is not None:
+        apply_textures(scene, reflectance, triangle, u, v)
+    return reflectance
+
+
+def apply_textures(scene, values, triangle, u, v):
+    """``values`` (n, 3) times T(u, v) in place, at the rows whose triangle (n,) int is
+    textured (-1, a miss, is not); u, v (n,) the barycentrics. Returns ``values``.
+
+    Final gathering stores ``(Kd / pi) E`` on its texels and applies the texture where a
+    gather ray lands with this; :func:`diffuse_reflectance` applies it to ``Kd``.
+    """
+    if scene.textured is None:
+        return values
+    rows = np.flatnonzero((triangle >= 0) & np.take(scene.textured, np.maximum(triangle, 0)))
+    if len(rows) == 0:
+        return values
+    hit = np.take(triangle, rows)
+    uv = texture_coordinates(scene.texture_uv, hit, np.take(u, rows), np.take(v, rows))
+    material = np.take(scene.triangle_material, hit)
+    for index in np.unique(material):                   # a loop over textured materials
+        mine = np.flatnonzero(material == index)
+        values[rows[mine]] *= scene.materials[index].texture.lookup(take(uv, mine))
+    return values
