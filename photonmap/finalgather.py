@@ -41,7 +41,9 @@ kd-tree query for every gather ray):
   focused by mirrors and glass is the caustic map's.
 
 Like Christensen's points, the texels store radiance ``(rho_d / pi) E`` for the side a
-gather ray arrives from, so a gather ray costs Embree's answer and one look-up.
+gather ray arrives from, so a gather ray costs Embree's answer and one look-up. On a
+textured surface (beyond the lecture: :mod:`photonmap.scene.texture`) the texel holds
+``(Kd / pi) E`` and the gather ray multiplies it by the texture T(u, v) where it lands.
 """
 
 from dataclasses import dataclass
@@ -49,6 +51,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .glossy_passes import concatenated, gather_glossy_rays, ray_count
+from .scene.texture import apply_textures
 from .specular import choose_one_branch
 from .store import decode_unit
 from .support.optics import facing
@@ -72,7 +75,8 @@ class IrradianceTexels:
         the side the triangle's geometric normal points to, [:, 1] on the other; the last
         row, the blank texel, is 0
     radiance : (T + 1, 2, 3) float64 [W / (m^2 sr)], ``(rho_d / pi) E``: what a gather
-        ray arriving at that side reads
+        ray arriving at that side reads (``(Kd / pi) E`` on a textured triangle, which
+        the ray multiplies by the texture where it lands)
     lost_photons : int, photons whose short ray found no diffuse triangle
     lost_power : (3,) float64 [W], what they carried
     """
@@ -282,8 +286,10 @@ def final_gather(scene, tracer, texels, hits, normal, reflectance, *, rays, max_
         safe = np.where(triangle >= 0, triangle, 0)
         side = (dot(direction, take(tracer.geometric_normal, safe)) > 0.0).astype(np.int64)
 
-        # The precomputed radiance of the diffuse surfaces the gather rays meet
-        radiance = weight * texels.radiance_at(triangle, u, v, side)
+        # The precomputed radiance of the diffuse surfaces the gather rays meet, (Kd / pi) E,
+        # times the texture T(u, v) where they land on a textured one
+        radiance = weight * apply_textures(scene, texels.radiance_at(triangle, u, v, side),
+                                           triangle, u, v)
         for channel in range(3):
             gathered[:, channel] += np.bincount(point, radiance[:, channel], minlength=n)
 

@@ -42,6 +42,7 @@ from .diffuse import COMPONENTS, Components, ShadingPoints, shade_diffuse
 from .glossy_passes import GlossyEyeRays
 from .passes import build_maps, stored_lines
 from .plan import make_plan
+from .scene.texture import diffuse_reflectance
 from .settings import RenderSettings
 from .specular import SPLIT_DEPTH, one_branch_rays, split_rays
 from .support.image import check_finite
@@ -236,7 +237,8 @@ def follow_eye_rays(context, origin, direction, pixel, lookup, components, timer
         if len(diffuse):
             shaded = hits.select(diffuse)
             shading, geometric = shaded.facing(take(direction, diffuse))   # to the eye
-            rho_d = take(scene.diffuse, shaded.material)
+            rho_d = diffuse_reflectance(scene, shaded.triangle, shaded.u, shaded.v,
+                                        shaded.material)        # Kd, times the texture
             points = ShadingPoints(shaded, shading, geometric, rho_d,
                                    take(weight, diffuse), pixel[diffuse], lookup[diffuse],
                                    through_specular, glossy.lobes(shaded, diffuse, direction))

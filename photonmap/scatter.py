@@ -47,6 +47,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .glossy_passes import photon_glossy_bounce, roulette_with_glossy
+from .scene.texture import diffuse_reflectance
 from .store import PhotonRecords
 from .support.optics import dielectric_interface, mirror_direction
 from .support.sampling import channel_max, diffuse_bounce, take
@@ -218,9 +219,12 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
         stored = np.flatnonzero(np.take(scene.is_diffuse, material) & hits.hit)
         log.add(hits.position, flight, facing[0], bounce, stored)
 
-        # Russian roulette: absorbed, reflected or refracted (or escaped: no hit)
-        reflectances = [None if table is None else take(table, material) for table in parts]
-        probabilities = roulette_probabilities(flight.power, *reflectances)
+        # Russian roulette: absorbed, reflected or refracted (or escaped: no hit); rho_d
+        # is the texture's where the photon landed on one
+        rho_d = None if parts[0] is None else diffuse_reflectance(
+            scene, hits.triangle, hits.u, hits.v, material)
+        reflectances = [None if table is None else take(table, material) for table in parts[1:]]
+        probabilities = roulette_probabilities(flight.power, rho_d, *reflectances)
         if glossy is None:
             probabilities += (np.zeros(len(flight)),)
         else:                                   # P_g after P_d, P_s and P_t
@@ -299,12 +303,16 @@ def scatter_survivors(scene, tracer, hits, facing, material, flight, outcome, pr
     t = s + counts[REFRACTED]
     lobes = {DIFFUSE: slice(0, d), SPECULAR: slice(d, s), REFRACTED: slice(s, t),
              GLOSSY: slice(t, len(order))}
-    tables = {DIFFUSE: scene.diffuse, SPECULAR: scene.specular, REFRACTED: scene.transmission,
-              GLOSSY: scene.glossy}
+    tables = {SPECULAR: scene.specular, REFRACTED: scene.transmission, GLOSSY: scene.glossy}
     material = np.take(material, order)
     probability = np.concatenate([np.take(probabilities[lobe], order[lobes[lobe]])
                                   for lobe in lobes])
-    reflectance = np.concatenate([take(tables[lobe], material[lobes[lobe]]) for lobe in lobes])
+    # rho_d where the diffuse ones landed (the texture's on a textured one), rho_s, rho_t, rho_g
+    k = order[lobes[DIFFUSE]]
+    reflectance = [diffuse_reflectance(scene, np.take(hits.triangle, k), np.take(hits.u, k),
+                                       np.take(hits.v, k), material[lobes[DIFFUSE]])]
+    reflectance += [take(tables[lobe], material[lobes[lobe]]) for lobe in tables]
+    reflectance = np.concatenate(reflectance)
     # the hit points become the new rays' origins, moved off the surface lobe by lobe
     origin = take(hits.position, order)
     leaving = np.empty_like(origin)

@@ -8,16 +8,30 @@ at u = (i + 1/2) / W, v = 1 - (j + 1/2) / H.
 """
 
 import re
+from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
 from PIL import Image
+from scipy import stats
 
-from photonmap.scene import SceneError, shapes
+from photonmap import RenderSettings, render
+from photonmap.emit import emit_photons
+from photonmap.measure import closed_form
+from photonmap.measure.pixel_samples import REPLICATES
+from photonmap.measure.reference import path_trace
+
+from photonmap.scene import SceneError, load_scene, scene_from_dict, shapes
 from photonmap.scene.mtl import find_texture, material_maps, mtl_material, read_map
-from photonmap.scene.texture import (Texture, TextureError, read_texture, srgb_to_linear,
+from photonmap.scene.texture import (Texture, TextureError, apply_textures,
+                                     diffuse_reflectance, read_texture, srgb_to_linear,
                                      texture_coordinates)
-from photonmap.support.image import linear_to_srgb
+from photonmap.scatter import trace_photons
+from photonmap.support.image import linear_to_srgb, relative_mse
+from photonmap.support.trace import RayTracer
+
+DATA = Path(__file__).parent / "data"
 
 
 def texture(texels):
@@ -51,7 +65,7 @@ def test_an_8_bit_png_is_decoded_from_srgb(tmp_path):
     read = read_texture(tmp_path / "t.png")
     assert (read.width, read.height) == (7, 5) and read.texels.dtype == np.float32
     np.testing.assert_allclose(read.texels, srgb_to_linear(pixels / 255.0), rtol=1e-6)
-    assert read.describe() == "t.png (7x5, sRGB)"
+    assert read.describe() == "7x5 texels, sRGB"
     raw = read_texture(tmp_path / "t.png", srgb=False)
     np.testing.assert_allclose(raw.texels, pixels / 255.0, rtol=1e-6)
 
@@ -208,8 +222,8 @@ def test_material_maps_read_kd_ks_and_ns(tmp_path):
             "map_Ks": ["colour.png"], "map_Ns": ["colour.png"], "map_d": ["colour.png"]}
     maps = material_maps("scene.toml", "shapes[0].file", tmp_path / "m.mtl", "wood", keys)
     assert set(maps) == {"Kd", "Ks", "Ns"}                  # map_d is left out
-    kd, options = maps["Kd"]
-    assert options == ["-s"] and kd.describe() == "colour.png (2x1, sRGB)"
+    kd, written, options = maps["Kd"]
+    assert written == "colour.png" and options == ["-s"] and kd.describe() == "2x1 texels, sRGB"
     np.testing.assert_allclose(kd.texels, srgb_to_linear(pixels / 255.0), rtol=1e-6)
     np.testing.assert_allclose(maps["Ns"][0].texels, pixels / 255.0, rtol=1e-6)  # a number
     assert maps["Ks"][0].srgb and not maps["Ns"][0].srgb
@@ -282,3 +296,246 @@ def test_a_mirroring_transform_keeps_each_corner_its_coordinates():
     # The winding is flipped back (corners 1 and 2 swap): each corner keeps its uv
     np.testing.assert_array_equal(placed[:, 1, 0], -triangles[:, 2, 0])
     np.testing.assert_array_equal(placed_uv, uv[:, [0, 2, 1]])
+
+
+# Textured scenes: what is read, and the reflectance every pass takes at a hit
+
+def test_a_toml_material_names_its_texture_beside_the_scene_file():
+    scene = load_scene(DATA / "plane-texture.toml")
+    (material,) = scene.materials
+    assert material.texture.file == DATA / "textures" / "checker.png"
+    np.testing.assert_array_equal(material.diffuse, [0.9, 0.9, 0.9])
+    assert scene.textured.tolist() == [True, True] and scene.texture_uv.shape == (2, 3, 2)
+    assert scene.notes == ("floor: material checker, texture textures/checker.png (16x8 "
+                           "texels, sRGB) on 2 of its 2 triangles",)
+
+
+@pytest.mark.parametrize("value, reason", [
+    ('"textures/missing.png"', "texture file not found: .*missing.png"),
+    ('"notes.txt"', "notes.txt: not an image Pillow reads"),
+    ("3", "must be the name of an image file, not 3"),
+])
+def test_a_toml_texture_that_cannot_be_read_is_refused_in_a_line(tmp_path, value, reason):
+    (tmp_path / "notes.txt").write_text("not an image")
+    text = (DATA / "plane-texture.toml").read_text().replace(
+        'texture = "textures/checker.png"', f"texture = {value}")
+    (tmp_path / "scene.toml").write_text(text)
+    with pytest.raises(SceneError) as error:
+        load_scene(tmp_path / "scene.toml")
+    message = str(error.value)
+    assert message.startswith(f"{tmp_path / 'scene.toml'}: materials.checker.texture: ")
+    assert re.search(reason, message) and "\n" not in message
+
+
+def test_a_texture_without_diffuse_is_the_reflectance_itself(tmp_path):
+    text = (DATA / "plane-texture.toml").read_text().replace("diffuse = 0.9\n", "")
+    text = text.replace('"textures/checker.png"', f'"{DATA / "textures" / "checker.png"}"')
+    (tmp_path / "scene.toml").write_text(text)
+    np.testing.assert_array_equal(load_scene(tmp_path / "scene.toml").materials[0].diffuse,
+                                  [1.0, 1.0, 1.0])
+
+
+def test_untextured_scenes_carry_no_texture_arrays_and_take_kd():
+    scene = load_scene("cornell")
+    assert scene.textured is None and scene.texture_uv is None
+    triangle = np.arange(len(scene.triangles))
+    rho = diffuse_reflectance(scene, triangle, np.full(len(triangle), 0.2),
+                              np.full(len(triangle), 0.3))
+    np.testing.assert_array_equal(rho, scene.diffuse[scene.triangle_material])
+
+
+def test_the_reflectance_at_a_hit_is_kd_times_the_texture_there():
+    # Rays straight down onto plane-texture's floor (the square [-1, 1]^2 turned to face
+    # up, scaled by 3.5: local x = x / 3.5, local y = -z / 3.5), so the rectangle's
+    # (u, v) = ((x' + 1) / 2, (y' + 1) / 2) are known at each hit without barycentrics
+    scene = load_scene(DATA / "plane-texture.toml")
+    rng = np.random.default_rng(7)
+    start = np.column_stack([rng.uniform(-3.4, 3.4, 500), np.full(500, 2.0),
+                             rng.uniform(-3.4, 3.4, 500)])
+    hits = RayTracer(scene, workers=1).intersect(start, np.tile([0.0, -1.0, 0.0], (500, 1)))
+    assert np.all(hits.hit)
+    uv = np.column_stack([(hits.position[:, 0] / 3.5 + 1) / 2,
+                          (-hits.position[:, 2] / 3.5 + 1) / 2])
+    texture = scene.materials[0].texture
+    expected = 0.9 * texture.lookup(uv)
+    found = diffuse_reflectance(scene, hits.triangle, hits.u, hits.v, hits.material)
+    np.testing.assert_allclose(found, expected, rtol=1e-6)
+    # (the image's top row at the far side, -z: v runs up the image, away from the camera)
+    far = hits.position[:, 2] < -3.0
+    np.testing.assert_allclose(found[far], 0.9 * texture.lookup(uv[far]), rtol=1e-6)
+    # Misses (triangle -1) are left as they are by the texture step
+    values = np.ones((2, 3))
+    apply_textures(scene, values, np.array([-1, 0]), np.array([0.0, 0.25]),
+                   np.array([0.0, 0.25]))
+    np.testing.assert_array_equal(values[0], [1.0, 1.0, 1.0])
+    assert not np.array_equal(values[1], [1.0, 1.0, 1.0])
+
+
+def write_quads(tmp_path, texture_lines):
+    """Two unit quads of material "wood", the first with vt, the second without."""
+    Image.fromarray(np.full((2, 2, 3), 128, np.uint8)).save(tmp_path / "wood.png")
+    (tmp_path / "quads.mtl").write_text("newmtl wood\nKd 0.5 0.5 0.5\n" + texture_lines)
+    (tmp_path / "quads.obj").write_text(
+        "mtllib quads.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 0 0\nv 3 0 0\nv 3 1 0\n"
+        "v 2 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nusemtl wood\nf 1/1 2/2 3/3 4/4\n"
+        "f 5 6 7 8\n")
+    scene_file = tmp_path / "quads.toml"
+    scene_file.write_text(
+        '[camera]\nposition = [1.5, 0.5, 4]\nlook_at = [1.5, 0.5, 0]\nfov = 60\nwidth = 8\n'
+        'height = 8\n[[shapes]]\nname = "quads"\ntype = "mesh"\nfile = "quads.obj"\n'
+        '[[lights]]\nposition = [1.5, 0.5, 2]\nintensity = 1\n')
+    return scene_file
+
+
+def test_an_mtl_texture_goes_on_the_faces_with_vt_and_the_plan_says_so(tmp_path):
+    scene = load_scene(write_quads(tmp_path, "map_Kd -s 1 1 wood.png\nmap_Ks wood.png\n"))
+    (material,) = scene.materials
+    assert material.texture.describe() == "2x2 texels, sRGB"
+    assert material.glossy_texture.file == tmp_path / "wood.png"
+    assert scene.textured.tolist() == [True, True, False, False]
+    assert ("shapes[0] (quads): quads/wood: 4 triangles, diffuse, textured: map_Kd wood.png "
+            "(2x2 texels, sRGB) (options left out: -s); map_Ks wood.png (2x2 texels, sRGB) "
+            "read, not applied; on 2 of its 4 triangles (the others have no vt and take Kd "
+            "alone)" in scene.notes)
+    # The faces without vt take Kd alone; the others Kd times the texture
+    rho = diffuse_reflectance(scene, np.arange(4), np.full(4, 0.3), np.full(4, 0.3))
+    np.testing.assert_allclose(rho[:2], 0.5 * srgb_to_linear(128 / 255), rtol=1e-6)
+    np.testing.assert_array_equal(rho[2:], 0.5)
+
+
+def test_an_mtl_texture_found_by_its_bare_name_says_so(tmp_path):
+    scene = load_scene(write_quads(tmp_path, "map_Kd C:\\Users\\maps\\wood.png\n"))
+    assert any("textured: map_Kd C:\\Users\\maps\\wood.png (2x2 texels, sRGB, found as "
+               "wood.png beside quads.mtl)" in note for note in scene.notes), scene.notes
+
+
+def test_an_mtl_texture_that_is_missing_is_refused(tmp_path):
+    scene_file = write_quads(tmp_path, "map_Kd maps/oak.png\n")
+    with pytest.raises(SceneError, match=r"quads.toml: shapes\[0\] \(quads\).file: .*"
+                                         r"quads.mtl: material wood: map_Kd maps/oak.png: "
+                                         r"texture file not found: .*maps/oak.png$"):
+        load_scene(scene_file)
+
+
+def test_a_shape_without_texture_coordinates_takes_the_diffuse_alone(tmp_path):
+    import trimesh
+
+    trimesh.creation.box().export(tmp_path / "box.stl")
+    scene = scene_from_dict({
+        "camera": {"position": [0, 0, 4], "look_at": [0, 0, 0], "fov": 60, "width": 8,
+                   "height": 8},
+        "materials": {"wood": {"texture": str(DATA / "textures" / "checker.png")}},
+        "shapes": [{"name": "box", "type": "mesh", "file": "box.stl", "material": "wood"}],
+        "lights": [{"position": [0, 0, 3], "intensity": 1}]}, path=tmp_path / "scene.toml")
+    assert scene.textured is None
+    assert (f"box: material wood, texture {DATA / 'textures' / 'checker.png'} (16x8 texels, "
+            "sRGB) on 0 of its 12 triangles (the others have no texture coordinates: diffuse "
+            "alone)" in scene.notes)
+
+
+# The passes on textured scenes
+
+def plane_reflectance(scene, position):
+    """rho at points of plane-texture's floor, from the rectangle's (u, v) as above."""
+    uv = np.column_stack([(position[:, 0] / 3.5 + 1) / 2, (-position[:, 2] / 3.5 + 1) / 2])
+    return scene.materials[0].diffuse * scene.materials[0].texture.lookup(uv)
+
+
+def test_photons_are_reflected_with_the_texture_where_they_land():
+    # plane-texture: every photon that lands is reflected with probability P_d = max_c
+    # rho_c(x) (white light) and power Phi rho_c / P_d, and then leaves the scene. So the
+    # power that escapes after a bounce is sum_i Phi_i rho(x_i) over the landed photons,
+    # within its binomial noise: sd^2 = sum_i (Phi_i rho_c / P_d)^2 P_d (1 - P_d).
+    scene = load_scene(DATA / "plane-texture.toml")
+    rng = np.random.default_rng(11)
+    photons = emit_photons(scene, 40_000, rng=rng)
+    records, stats = trace_photons(scene, RayTracer(scene, workers=1), photons, rng=rng)
+    landed = records.select(records.bounces == 0)
+    rho = plane_reflectance(scene, landed.position)
+    p_d = rho.max(axis=1, keepdims=True)
+    expected = (landed.power * rho).sum(axis=0)
+    reflected = stats.escaped_power - (stats.emitted_power - landed.power.sum(axis=0))
+    sd = np.sqrt(((landed.power * rho / p_d) ** 2 * p_d * (1 - p_d)).sum(axis=0))
+    assert np.all(np.abs(reflected - expected) < 4 * sd), (reflected, expected, sd)
+    assert stats.diffuse == pytest.approx(p_d.sum(), abs=4 * np.sqrt(p_d.sum()))
+    # The texture matters here: the plane's Kd alone would reflect 0.9 of what landed
+    assert np.all(np.abs(0.9 * landed.power.sum(axis=0) - expected) > 30 * sd)
+
+
+def plane_pixel_spread(scene, size):
+    """The closed-form image of plane-texture and the spread (standard deviation) of
+    (rho / pi) E over each pixel, (size, size, 3) each."""
+    radiance = closed_form.plane_radiance(scene, size, size)
+    return radiance.mean(axis=2), radiance.std(axis=2)
+
+
+def test_a_textured_plane_under_a_point_light_is_its_closed_form_pixel_by_pixel():
+    # L = rho(u, v) E / pi averaged over each pixel (closed_form.plane_image). The render
+    # takes spp uniform samples in each pixel (direct light by shadow rays, exact at each
+    # sample; no indirect light), so pixel by pixel its error is the samples' noise,
+    # sd / sqrt(spp), sd the spread of L over the pixel: z = error / (sd / sqrt(spp)) is
+    # about normal. 32x32, 64 spp: over seeds 1-3 |z| reached 3.45-3.59 and z's sd was
+    # 0.98-1.00. Bounds: |z| < 5 everywhere (P about 2e-3 for the 3,072 values), sd
+    # within 0.9 to 1.1. (A texture one texel off, or upside down, gives |z| in the tens.)
+    scene = load_scene(DATA / "plane-texture.toml")
+    exact, spread = plane_pixel_spread(scene, 32)
+    result = render(scene, RenderSettings.for_scene(scene, spp=64, width=32, height=32,
+                                                    seed=2, workers=1))
+    z = (result.image - exact) / (spread / np.sqrt(64))
+    assert np.max(np.abs(z)) < 5.0
+    assert 0.9 < np.std(z) < 1.1
+    # The texture shows: the image is far from the plane's of a flat Kd 0.9 ...
+    flat = closed_form.plane_image(replace(scene, materials=(replace(
+        scene.materials[0], texture=None),), textured=None, texture_uv=None), 32, 32)
+    assert relative_mse(result.image, flat) > 100 * relative_mse(result.image, exact)
+
+
+def test_the_path_tracer_sees_the_textured_plane_within_its_standard_errors():
+    # The path tracer (photonmap.measure.reference) on plane-texture, 32x32, 64 spp,
+    # seed 4: its mean over the image and over the 8x8 pixels under the light within 3
+    # standard errors of the closed form, and per pixel z = error / SE, the SE from its 4
+    # replicates (Student's t, 3 degrees of freedom), over t_0.9% in less than 2% of the
+    # pixels (0.9% by chance), as tests/test_reference.py holds plane-point
+    scene = load_scene(DATA / "plane-texture.toml")
+    result = path_trace(scene, 64, seed=4, width=32, height=32, workers=1)
+    exact = closed_form.plane_image(scene, 32, 32)
+    for rows in (slice(None), slice(12, 20)):
+        block = result.image[rows, rows].astype(np.float64)
+        error = np.sqrt(result.variance[rows, rows].sum(axis=(0, 1))) / block[..., 0].size
+        assert np.all(np.abs(block.mean(axis=(0, 1)) - exact[rows, rows].mean(axis=(0, 1)))
+                      <= 3.0 * error)
+    z = (result.image - exact) / result.standard_error
+    assert np.mean(np.abs(z) > stats.t.isf(0.009 / 2, REPLICATES - 1)) < 0.02
+
+
+def mitsuba_reference(name, size):
+    """tests/data/obj/NAME-mitsuba.npy at size x size (block means of its 128x128), and
+    the pixels that see the light."""
+    reference = np.load(DATA / "obj" / f"{name}-mitsuba.npy").astype(np.float64)
+    factor = reference.shape[0] // size
+    blocks = reference.reshape(size, factor, size, factor, 3)
+    return blocks.mean(axis=(1, 3)), blocks.max(axis=(1, 3, 4)) > 2.0
+
+
+@pytest.mark.parametrize("name, bound", [("textured-box", 0.0055),
+                                         ("textured-box-flat", 0.0040)])
+def test_the_textured_box_against_mitsuba_reading_the_same_files(name, bound):
+    # textured-box.obj and checker.png as Mitsuba 3 reads them itself (its OBJ reader and
+    # bitmap texture: tests/data/obj/README.md), against photonmap at 32x32, 50k photons,
+    # 8 spp, final gathering of 16 rays at 2 of them (as McGuire's box in test_obj.py).
+    # Measured over seeds 1-4: relative MSE 0.0041-0.0048 textured, 0.0031-0.0033 for
+    # its flat twin (the texture's mean colour); channel means within 1.7% of Mitsuba's.
+    # The textured error is the twin's times 1.3-1.5 at every budget tried (0.00097-0.00116
+    # against 0.00073-0.00094 at the scenes' defaults, 128x128), and both fall to 7e-5
+    # and 6e-5 at 1M photons, 512 spp, 64 of them gathering with 64 rays: noise of the
+    # texture's spread within pixels and across gather rays, not a bias. Bounds 0.0055
+    # and 0.0040, 3%.
+    scene = load_scene(DATA / "obj" / f"{name}.toml")
+    reference, light = mitsuba_reference(name, 32)
+    result = render(scene, RenderSettings.for_scene(scene, photons=50_000, spp=8,
+                                                    gather_spp=2, gather_rays=16, width=32,
+                                                    height=32, seed=3, workers=1))
+    image = result.image.astype(np.float64)
+    assert relative_mse(image[~light], reference[~light]) < bound
+    ratio = image[~light].mean(axis=0) / reference[~light].mean(axis=0)
+    assert np.all(np.abs(ratio - 1) < 0.03), ratio

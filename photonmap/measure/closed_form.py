@@ -12,7 +12,8 @@ an answer on paper, so a method's error on them is its error, not the reference'
   The scene's sphere is a tessellated icosphere; :func:`furnace_bounds` gives the interval
   the exact answer for that polyhedron lies in.
 - ``plane-point``: a diffuse plane under a point light, ``E = I cos(theta) / d^2``
-  (:func:`point_light_irradiance`).
+  (:func:`point_light_irradiance`). On a textured plane (``tests/data/plane-texture.toml``)
+  the reflectance is the texture's at each point: ``L = rho(u, v) E / pi``.
 - ``plane-square``: a diffuse plane under a square light of radiance L, irradiance by
   Lambert's formula for polygons, ``E = (L / 2) sum_i Theta_i (n . Gamma_i)``
   (:func:`polygon_irradiance`); under the centre of a square of side 1 at height 1,
@@ -182,16 +183,30 @@ def plane_image(scene, width, height, quadrature=PIXEL_QUADRATURE):
     """The exact image of a scene whose one lit surface is the diffuse shape "floor".
 
     Each pixel is the mean of ``(rho / pi) E(x)`` over the pixel, by a ``quadrature`` x
-    ``quadrature`` midpoint rule in the film plane (the camera's samples are uniform
-    there): ``E`` sums :func:`point_light_irradiance` over the point lights and
-    :func:`polygon_irradiance` over the area lights' triangles. The scene must be built
+    ``quadrature`` midpoint rule in the film plane (:func:`plane_radiance`).
+
+    Returns
+    -------
+    (height, width, 3) float64 [W / (m^2 sr)]
+    """
+    return plane_radiance(scene, width, height, quadrature).mean(axis=2)
+
+
+def plane_radiance(scene, width, height, quadrature=PIXEL_QUADRATURE):
+    """``(rho / pi) E(x)`` at ``quadrature`` x ``quadrature`` midpoints of each pixel of a
+    scene whose one lit surface is the diffuse shape "floor".
+
+    The midpoints are spread evenly over the pixel in the film plane (the camera's
+    samples are uniform there): ``E`` sums :func:`point_light_irradiance` over the point lights and
+    :func:`polygon_irradiance` over the area lights' triangles. On a textured floor
+    ``rho = Kd T(u, v)`` (:func:`floor_reflectance`). The scene must be built
     for it: no shape between the lights and the floor, no light in the camera's view,
     nothing but the floor for light to bounce off. This function checks only that every
     pixel sees the floor.
 
     Returns
     -------
-    (height, width, 3) float64 [W / (m^2 sr)]
+    (height, width, quadrature^2, 3) float64 [W / (m^2 sr)]
     """
     floor = [shape for shape in scene.shapes if shape.name == "floor"]
     if len(floor) != 1:
@@ -201,8 +216,6 @@ def plane_image(scene, width, height, quadrature=PIXEL_QUADRATURE):
     plane_point = corners[0, 0]
     plane_normal = normalize(np.cross(corners[0, 1] - corners[0, 0],
                                       corners[0, 2] - corners[0, 0])[None, :])[0]
-    rho = scene.diffuse[floor.material]
-
     camera = scene.camera.resized(width, height)
     pixel = np.repeat(np.arange(width * height), quadrature * quadrature)
     offsets = (np.arange(quadrature) + 0.5) / quadrature
@@ -230,8 +243,34 @@ def plane_image(scene, width, height, quadrature=PIXEL_QUADRATURE):
         else:
             irradiance += point_light_irradiance(position, normal, light.position,
                                                  light.intensity)
-    radiance = rho[None, :] / np.pi * irradiance
-    return radiance.reshape(height, width, quadrature * quadrature, 3).mean(axis=2)
+    radiance = floor_reflectance(scene, floor, position) / np.pi * irradiance
+    return radiance.reshape(height, width, quadrature * quadrature, 3)
+
+
+def floor_reflectance(scene, floor, position):
+    """rho (n, 3) at points on the rectangle ``floor`` (a Shape of two triangles):
+    its material's Kd, times its texture T(u, v) if it has one.
+
+    The point x = c0 + s (c1 - c0) + t (c3 - c0) on the rectangle of corners c0, c1, c2,
+    c3 (its triangles (c0, c1, c2), (c0, c2, c3)) has s and t by projection on its
+    perpendicular edges, and the texture coordinates ``uv0 + s (uv1 - uv0) + t (uv3 -
+    uv0)`` from its corners' (``scene.texture_uv``).
+    """
+    material = scene.materials[floor.material]
+    rho = np.broadcast_to(material.diffuse, position.shape)
+    if material.texture is None or scene.textured is None:
+        return rho
+    corners = np.concatenate([scene.triangles[floor.start], scene.triangles[floor.start + 1,
+                                                                           2:]])  # c0..c3
+    corner_uv = np.concatenate([scene.texture_uv[floor.start],
+                                scene.texture_uv[floor.start + 1, 2:]])          # (4, 2)
+    along_s = corners[1] - corners[0]
+    along_t = corners[3] - corners[0]
+    s = (position - corners[0]) @ along_s / (along_s @ along_s)
+    t = (position - corners[0]) @ along_t / (along_t @ along_t)
+    uv = (corner_uv[0] + s[:, None] * (corner_uv[1] - corner_uv[0])
+          + t[:, None] * (corner_uv[3] - corner_uv[0]))
+    return rho * material.texture.lookup(uv)
 
 
 EXACT_IMAGES = {"furnace": furnace_image, "plane-point": plane_image,

@@ -4,7 +4,9 @@ Both trace paths from the camera through the scene's materials; at each hit they
 emitted and the direct light, then pick how the path goes on. This module holds those
 steps once:
 
-- the scene's material tables (:class:`Materials`), looked up by the hit's material;
+- the scene's material tables (:class:`Materials`), looked up by the hit's material (the
+  diffuse reflectance at a hit is ``scene.texture.diffuse_reflectance``'s, which every
+  pass takes: Kd, times the texture where there is one);
 - next-event estimation at the diffuse hits (:func:`add_direct_light`, through the
   renderer's own :func:`photonmap.direct.direct_light`);
 - the choice of the bounce (:func:`choose_bounces`): diffuse, mirror, dielectric or
@@ -41,7 +43,6 @@ from ..support.sampling import channel_max, diffuse_bounce, dot, take
 class Materials:
     """The scene's material tables (M, 3) float64 and ior (M,), looked up by hit.material."""
 
-    diffuse: np.ndarray
     specular: np.ndarray
     transmission: np.ndarray
     emission: np.ndarray
@@ -49,8 +50,7 @@ class Materials:
 
     @staticmethod
     def of(scene):
-        return Materials(scene.diffuse, scene.specular, scene.transmission, scene.emission,
-                         scene.ior)
+        return Materials(scene.specular, scene.transmission, scene.emission, scene.ior)
 
 
 # Next-event estimation: shadow rays to the lights (photonmap.direct, the renderer's own)

@@ -75,6 +75,7 @@ from ..support.image import check_finite
 from ..support.sampling import dot, take
 from ..support.parallel import PassContext, open_workers, worker_count
 from ..support.trace import offset_origin
+from ..scene.texture import diffuse_reflectance
 from .eye_paths import (Materials, add_direct_light, add_lobe_emission, bounce_directions,
                         choose_bounces, glossy_directions)
 from .pixel_samples import (REPLICATES, ReplicateSums, pixel_shifts, replicate_of,
@@ -191,7 +192,7 @@ def trace_paths(scene, tracer, camera, pixel, materials, samples, *, rng,
         side = np.where(entering, 1.0, -1.0)[:, None]
         normal = side * hits.shading_normal    # both normals on the side the ray came from
         geometric = side * hits.geometric_normal
-        rho_d = take(materials.diffuse, material)
+        rho_d = diffuse_reflectance(scene, hits.triangle, hits.u, hits.v, material)
         lobe = None if light_area is None else GlossyLobe.at(scene, material, direction)
         add_direct_light(scene, tracer, radiance, path, throughput, hits.position, normal,
                          geometric, rho_d, rng=rng, glossy=lobe)

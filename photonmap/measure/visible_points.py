@@ -48,6 +48,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..gather import DEFAULT_NORMAL_COS
+from ..scene.texture import diffuse_reflectance
 from ..support.sampling import dot, orthonormal_basis, take
 from ..support.trace import offset_origin
 from .eye_paths import add_direct_light, bounce_directions, choose_bounces
@@ -133,7 +134,7 @@ def trace_visible_points(scene, tracer, camera, pixel, materials, *, rng, shadow
         side = np.where(entering, 1.0, -1.0)[:, None]
         normal = side * hits.shading_normal
         geometric = side * hits.geometric_normal
-        rho_d = take(materials.diffuse, material)
+        rho_d = diffuse_reflectance(scene, hits.triangle, hits.u, hits.v, material)
         if shadow_rays:
             add_direct_light(scene, tracer, direct, path, throughput, hits.position, normal,
                              geometric, rho_d, rng=rng)

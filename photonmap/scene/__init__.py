@@ -37,6 +37,12 @@ loads. Each is placed by ``translate``, ``rotate`` and ``scale`` (applied as T·
 4x4 ``matrix``. A shape whose material has an emission is an area light: one-sided, it
 emits on the side its normal points to.
 
+Textures (:mod:`photonmap.scene.texture`): a material's ``texture = "wood.png"`` (an image
+file beside the scene file) makes its diffuse reflectance ``diffuse * T(u, v)``, ``diffuse``
+1 if not given; the rectangle, the cube's faces and the sphere (latitude and longitude)
+have texture coordinates, a mesh has its OBJ's ``vt``, and a shape without them takes
+``diffuse`` alone.
+
 Wavefront OBJ with MTL: a ``mesh`` whose ``file`` is an ``.obj`` is read by photonmap's own
 reader (:mod:`photonmap.scene.obj`: negative indices, interleaved blocks, n-gons, groups,
 smoothing groups, exactly as the specification says). If it names no ``material``, it
@@ -51,8 +57,11 @@ material, named ``shape/material``):
   (``1 - d``, else ``Tr``, else 1), the diffuse part Kd times what is left;
 - ``vn`` normals shade smoothly, a smoothing group (``s 1``) without them is averaged at
   shared vertices, any other face is flat;
-- every other key (``Ka``, ``Ns``, textures ``map_*``) is left out, and ``Scene.notes``
-  says what was read and what was left out, a line per mesh and per material.
+- ``map_Kd`` an image that multiplies Kd on the faces with ``vt`` (Kd 1 if not given);
+  ``map_Ks`` and ``map_Ns`` are read and kept, not applied;
+- every other key (``Ka``, ``Ns``, the other maps ``map_Ka``, ``map_d``, ``bump``, ...) is
+  left out, and ``Scene.notes`` says what was read and what was left out, a line per mesh
+  and per material.
 
 ``render model.obj`` renders a bare OBJ: a camera frames its bounding sphere from the
 front (+z, a little above), and if nothing in it emits, a point light sits at the camera.

@@ -43,6 +43,8 @@ class Hits:
     geometric_normal : (n, 3) float64, unit normal of the triangle, as it is wound
     shading_normal : (n, 3) float64, unit normal interpolated from the vertex normals;
         the same (read-only) array as ``geometric_normal`` where no hit is smooth
+    u, v : (n,) float64, the barycentrics of the hit on its triangle (0 for a miss):
+        ``position = v0 + u (v1 - v0) + v (v2 - v0)``
     """
 
     hit: np.ndarray
@@ -52,6 +54,8 @@ class Hits:
     material: np.ndarray
     geometric_normal: np.ndarray
     shading_normal: np.ndarray
+    u: np.ndarray
+    v: np.ndarray
 
     def __len__(self):
         return len(self.hit)
@@ -81,7 +85,8 @@ class Hits:
             shading = take(self.shading_normal, index)
         return Hits(np.take(self.hit, index), np.take(self.distance, index),
                     take(self.position, index), np.take(self.triangle, index),
-                    np.take(self.material, index), geometric, shading)
+                    np.take(self.material, index), geometric, shading,
+                    np.take(self.u, index), np.take(self.v, index))
 
 
 def ray_epsilon(scene):
@@ -215,7 +220,7 @@ class RayTracer:
         distance[miss] = np.inf
         if shading is geometric:
             geometric.flags.writeable = False
-        return Hits(hit, distance, position, index, material, geometric, shading)
+        return Hits(hit, distance, position, index, material, geometric, shading, u, v)
 
     def _shading_normal(self, index, u, v, geometric, hit):
         """The interpolated vertex normals of the smooth hits; ``geometric`` itself if none.
