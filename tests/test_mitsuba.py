@@ -7,12 +7,16 @@ converted Cornell box as it renders its own ``mi.cornell_box()`` is checked by
 ``python benchmarks/compare_mitsuba.py --check-conversion``, where Mitsuba is installed.)
 """
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from photonmap import load_scene
 from photonmap.measure import mitsuba
 from photonmap.scene import Material
+
+DATA = Path(__file__).parent / "data"
 
 
 def material(diffuse=0.0, specular=0.0, transmission=0.0, emission=0.0, ior=1.5,
@@ -58,8 +62,8 @@ def test_meshes_hold_the_scenes_triangles_and_normals(name):
     # Every triangle once, in its material's mesh, its vertices and normals as float32
     scene = load_scene(name)
     groups = mitsuba.mesh_arrays(scene)
-    assert sum(len(faces) for _, _, _, faces in groups) == len(scene.triangles)
-    for chosen, positions, normals, faces in groups:
+    assert sum(len(faces) for *_, faces in groups) == len(scene.triangles)
+    for chosen, positions, normals, texcoords, faces in groups:
         rows = [i for i, m in enumerate(scene.materials) if m is chosen]
         mine = np.isin(scene.triangle_material, rows)
         np.testing.assert_array_equal(positions[faces],
@@ -67,6 +71,7 @@ def test_meshes_hold_the_scenes_triangles_and_normals(name):
         np.testing.assert_array_equal(normals[faces],
                                       scene.vertex_normals[mine].astype(np.float32))
         assert faces.dtype == np.uint32 and positions.dtype == np.float32
+        assert texcoords is None                   # no material of these is textured
 
 
 @pytest.mark.parametrize("parts", [
@@ -122,3 +127,24 @@ def test_parts_of_different_colours_are_refused(parts):
     # the material named
     with pytest.raises(ValueError, match="'test'.*differ in colour"):
         mitsuba.bsdf_dict(material(**parts))
+
+
+def test_a_textured_mesh_carries_mitsubas_texture_coordinates():
+    # textured-box.obj's material is its texture (Kd 1): a bitmap of the PNG, and the
+    # corners' (u, 1 - v), since Mitsuba's v runs down the image
+    scene = load_scene(DATA / "obj" / "textured-box.toml")
+    (textured,) = [group for group in mitsuba.mesh_arrays(scene) if group[3] is not None]
+    chosen, positions, _, texcoords, faces = textured
+    rows = np.flatnonzero(scene.textured)
+    np.testing.assert_array_equal(positions[faces], scene.triangles[rows].astype(np.float32))
+    np.testing.assert_allclose(texcoords[faces][..., 0], scene.texture_uv[rows][..., 0])
+    np.testing.assert_allclose(texcoords[faces][..., 1], 1.0 - scene.texture_uv[rows][..., 1])
+    bsdf = mitsuba.bsdf_dict(chosen)
+    assert bsdf == {"type": "twosided", "bsdf": {"type": "diffuse", "reflectance": {
+        "type": "bitmap", "filename": str(chosen.texture.file)}}}
+
+
+def test_a_texture_mitsuba_cannot_scale_is_refused():
+    scene = load_scene(DATA / "plane-texture.toml")          # diffuse 0.9 times the image
+    with pytest.raises(ValueError, match="'checker'.*only on a diffuse material of Kd 1"):
+        mitsuba.bsdf_dict(scene.materials[0])

@@ -11,7 +11,15 @@ The conversion, term by term:
 - **Geometry**: the scene's own triangles (``scene.triangles``, after every transform),
   one Mitsuba mesh per material, each triangle with its three vertex normals
   (``scene.vertex_normals``): flat triangles shade flat, tessellated spheres smoothly,
-  as in photonmap's ray tracer.
+  as in photonmap's ray tracer; a textured material's mesh carries its corners' texture
+  coordinates, ``(u, 1 - v)`` (Mitsuba's v runs down the image, as its own OBJ reader
+  makes it of a ``vt``).
+- **Textures**: a textured diffuse material of ``Kd`` 1 (the texture is the reflectance)
+  takes a ``bitmap`` texture of its image file, which Mitsuba decodes from sRGB and looks
+  up bilinearly with ``wrap_mode = repeat`` at its defaults, as photonmap does. Mitsuba
+  has no texture that multiplies by a constant, so a textured material with another
+  ``Kd``, with a mirror or glass part, or with triangles that lack texture coordinates
+  raises ValueError.
 - **Materials**: ``rho_d`` a Lambertian ``diffuse`` made two-sided (``twosided``), as
   photonmap's diffuse surfaces are; ``rho_s`` a perfect mirror (``conductor`` with
   ``material = "none"``: Fresnel reflectance 1) scaled by ``rho_s``; ``rho_t`` a smooth
@@ -75,6 +83,8 @@ def bsdf_dict(material):
     A material that reflects nothing is a black diffuse surface. ValueError if the parts
     differ in colour (see the module's docstring).
     """
+    if material.texture is not None:
+        return textured_diffuse(material)
     parts = []                                   # (weight, reflectance, dict maker)
     for reflectance, make in ((material.diffuse, diffuse_part),
                               (material.specular, mirror_part),
@@ -103,6 +113,18 @@ def bsdf_dict(material):
                     "bsdf_0": bsdf, "bsdf_1": part}
         weight_so_far += weight
     return bsdf
+
+
+def textured_diffuse(material):
+    """The two-sided diffuse BSDF whose reflectance is the material's texture (plain
+    dict); ValueError unless the texture is all of the reflectance (see the module's
+    docstring)."""
+    if (np.any(material.specular > 0) or np.any(material.transmission > 0)
+            or not np.all(material.diffuse == 1.0) or not material.texture.srgb):
+        raise ValueError(f"material {material.name!r}: a texture converts to Mitsuba only "
+                         "on a diffuse material of Kd 1 (photonmap/measure/mitsuba.py)")
+    return {"type": "twosided", "bsdf": {"type": "diffuse", "reflectance": {
+        "type": "bitmap", "filename": str(material.texture.file)}}}
 
 
 def diffuse_part(reflectance, material):
@@ -138,9 +160,12 @@ def mesh_arrays(scene):
 
     Returns
     -------
-    list of (material, positions, normals, faces), one per material that has triangles:
+    list of (material, positions, normals, texcoords, faces), one per material that has
+    triangles:
     positions : (3 t, 3) float32, the vertices of its t triangles in order [m]
     normals : (3 t, 3) float32, their shading normals
+    texcoords : (3 t, 2) float32, their texture coordinates in Mitsuba's convention,
+        ``(u, 1 - v)``, for a textured material; None for the others
     faces : (t, 3) uint32, ``[[0, 1, 2], [3, 4, 5], ...]``
     """
     groups = []
@@ -151,7 +176,14 @@ def mesh_arrays(scene):
         positions = scene.triangles[rows].reshape(-1, 3).astype(np.float32)
         normals = scene.vertex_normals[rows].reshape(-1, 3).astype(np.float32)
         faces = np.arange(3 * len(rows), dtype=np.uint32).reshape(-1, 3)
-        groups.append((material, positions, normals, faces))
+        texcoords = None
+        if material.texture is not None:
+            if scene.textured is None or not np.all(scene.textured[rows]):
+                raise ValueError(f"material {material.name!r}: some of its triangles have "
+                                 "no texture coordinates (photonmap/measure/mitsuba.py)")
+            texcoords = scene.texture_uv[rows].reshape(-1, 2) * [1.0, -1.0] + [0.0, 1.0]
+            texcoords = texcoords.astype(np.float32)
+        groups.append((material, positions, normals, texcoords, faces))
     return groups
 
 
@@ -175,18 +207,22 @@ def sensor_dict(camera, spp):
             "sampler": {"type": "independent", "sample_count": int(spp)}}
 
 
-def mitsuba_mesh(name, material, positions, normals, faces):
-    """A Mitsuba mesh with the BSDF (and emitter) of ``material``."""
+def mitsuba_mesh(name, material, positions, normals, texcoords, faces):
+    """A Mitsuba mesh with the BSDF (and emitter) of ``material``; ``texcoords`` None for
+    an untextured one."""
     mi = import_mitsuba()
     properties = mi.Properties()
     properties["bsdf"] = mi.load_dict(bsdf_dict(material))
     emitter = emitter_dict(material)
     if emitter is not None:
         properties["emitter"] = mi.load_dict(emitter)
-    mesh = mi.Mesh(name, len(positions), len(faces), properties, has_vertex_normals=True)
+    mesh = mi.Mesh(name, len(positions), len(faces), properties, has_vertex_normals=True,
+                   has_vertex_texcoords=texcoords is not None)
     parameters = mi.traverse(mesh)
     parameters["vertex_positions"] = positions.ravel()
     parameters["vertex_normals"] = normals.ravel()
+    if texcoords is not None:
+        parameters["vertex_texcoords"] = texcoords.ravel()
     parameters["faces"] = faces.ravel()
     parameters.update()
     return mesh
@@ -204,9 +240,9 @@ def scene_dict(scene, *, spp=64, width=None, height=None):
     camera = scene.camera.resized(width or scene.camera.width, height or scene.camera.height)
     result = {"type": "scene", "integrator": {"type": "path", "max_depth": -1},
               "sensor": sensor_dict(camera, spp)}
-    for material, positions, normals, faces in mesh_arrays(scene):
+    for material, positions, normals, texcoords, faces in mesh_arrays(scene):
         name = f"mesh-{material.name}"
-        result[name] = mitsuba_mesh(name, material, positions, normals, faces)
+        result[name] = mitsuba_mesh(name, material, positions, normals, texcoords, faces)
     for number, light in enumerate(scene.point_lights):
         result[f"point-{number}"] = {"type": "point",
                                      "position": [float(c) for c in light.position],
