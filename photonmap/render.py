@@ -237,8 +237,7 @@ def follow_eye_rays(context, origin, direction, pixel, lookup, components, timer
         if len(diffuse):
             shaded = hits.select(diffuse)
             shading, geometric = shaded.facing(take(direction, diffuse))   # to the eye
-            rho_d = diffuse_reflectance(scene, shaded.triangle, shaded.u, shaded.v,
-                                        shaded.material)        # Kd, times the texture
+            rho_d = diffuse_reflectance(scene, shaded, shaded.material)  # Kd, times texture
             points = ShadingPoints(shaded, shading, geometric, rho_d,
                                    take(weight, diffuse), pixel[diffuse], lookup[diffuse],
                                    through_specular, glossy.lobes(shaded, diffuse, direction))

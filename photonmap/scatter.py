@@ -221,8 +221,7 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
 
         # Russian roulette: absorbed, reflected or refracted (or escaped: no hit); rho_d
         # is the texture's where the photon landed on one
-        rho_d = None if parts[0] is None else diffuse_reflectance(
-            scene, hits.triangle, hits.u, hits.v, material)
+        rho_d = None if parts[0] is None else diffuse_reflectance(scene, hits, material)
         reflectances = [None if table is None else take(table, material) for table in parts[1:]]
         probabilities = roulette_probabilities(flight.power, rho_d, *reflectances)
         if glossy is None:
@@ -308,9 +307,8 @@ def scatter_survivors(scene, tracer, hits, facing, material, flight, outcome, pr
     probability = np.concatenate([np.take(probabilities[lobe], order[lobes[lobe]])
                                   for lobe in lobes])
     # rho_d where the diffuse ones landed (the texture's on a textured one), rho_s, rho_t, rho_g
-    k = order[lobes[DIFFUSE]]
-    reflectance = [diffuse_reflectance(scene, np.take(hits.triangle, k), np.take(hits.u, k),
-                                       np.take(hits.v, k), material[lobes[DIFFUSE]])]
+    reflectance = [diffuse_reflectance(scene, hits, material[lobes[DIFFUSE]],
+                                       rows=order[lobes[DIFFUSE]])]
     reflectance += [take(tables[lobe], material[lobes[lobe]]) for lobe in tables]
     reflectance = np.concatenate(reflectance)
     # the hit points become the new rays' origins, moved off the surface lobe by lobe

@@ -29,6 +29,7 @@ from photonmap.scene.texture import (Texture, TextureError, apply_textures,
                                      texture_coordinates)
 from photonmap.scatter import trace_photons
 from photonmap.support.image import linear_to_srgb, relative_mse
+from photonmap.support.sampling import sample_uniform_sphere
 from photonmap.support.trace import RayTracer
 
 DATA = Path(__file__).parent / "data"
@@ -336,12 +337,17 @@ def test_a_texture_without_diffuse_is_the_reflectance_itself(tmp_path):
 
 
 def test_untextured_scenes_carry_no_texture_arrays_and_take_kd():
+    # No texture: the scene holds no texture arrays, hits keep no barycentrics (nothing
+    # reads them), and rho_d is the material's Kd
     scene = load_scene("cornell")
     assert scene.textured is None and scene.texture_uv is None
-    triangle = np.arange(len(scene.triangles))
-    rho = diffuse_reflectance(scene, triangle, np.full(len(triangle), 0.2),
-                              np.full(len(triangle), 0.3))
-    np.testing.assert_array_equal(rho, scene.diffuse[scene.triangle_material])
+    rng = np.random.default_rng(8)
+    hits = RayTracer(scene, workers=1).intersect(np.zeros((200, 3)),
+                                                 sample_uniform_sphere(rng.random((200, 2))))
+    hits = hits.select(hits.hit)                   # the box is open at the front
+    assert len(hits) > 100 and hits.u is None and hits.select(np.arange(5)).v is None
+    rho = diffuse_reflectance(scene, hits, hits.material)
+    np.testing.assert_array_equal(rho, scene.diffuse[hits.material])
 
 
 def test_the_reflectance_at_a_hit_is_kd_times_the_texture_there():
@@ -358,11 +364,15 @@ def test_the_reflectance_at_a_hit_is_kd_times_the_texture_there():
                           (-hits.position[:, 2] / 3.5 + 1) / 2])
     texture = scene.materials[0].texture
     expected = 0.9 * texture.lookup(uv)
-    found = diffuse_reflectance(scene, hits.triangle, hits.u, hits.v, hits.material)
+    found = diffuse_reflectance(scene, hits, hits.material)
     np.testing.assert_allclose(found, expected, rtol=1e-6)
     # (the image's top row at the far side, -z: v runs up the image, away from the camera)
     far = hits.position[:, 2] < -3.0
     np.testing.assert_allclose(found[far], 0.9 * texture.lookup(uv[far]), rtol=1e-6)
+    # Rows of the hits, as the photons' survivors take them
+    rows = np.arange(0, 500, 7)
+    np.testing.assert_array_equal(diffuse_reflectance(scene, hits, hits.material[rows], rows),
+                                  found[rows])
     # Misses (triangle -1) are left as they are by the texture step
     values = np.ones((2, 3))
     apply_textures(scene, values, np.array([-1, 0]), np.array([0.0, 0.25]),
@@ -398,7 +408,11 @@ def test_an_mtl_texture_goes_on_the_faces_with_vt_and_the_plan_says_so(tmp_path)
             "read, not applied; on 2 of its 4 triangles (the others have no vt and take Kd "
             "alone)" in scene.notes)
     # The faces without vt take Kd alone; the others Kd times the texture
-    rho = diffuse_reflectance(scene, np.arange(4), np.full(4, 0.3), np.full(4, 0.3))
+    hits = RayTracer(scene, workers=1).intersect(
+        np.array([[0.7, 0.2, 1.0], [0.2, 0.7, 1.0], [2.7, 0.2, 1.0], [2.2, 0.7, 1.0]]),
+        np.tile([0.0, 0.0, -1.0], (4, 1)))
+    assert hits.triangle.tolist() == [0, 1, 2, 3]
+    rho = diffuse_reflectance(scene, hits, hits.material)
     np.testing.assert_allclose(rho[:2], 0.5 * srgb_to_linear(128 / 255), rtol=1e-6)
     np.testing.assert_array_equal(rho[2:], 0.5)
 

@@ -192,7 +192,7 @@ def trace_paths(scene, tracer, camera, pixel, materials, samples, *, rng,
         side = np.where(entering, 1.0, -1.0)[:, None]
         normal = side * hits.shading_normal    # both normals on the side the ray came from
         geometric = side * hits.geometric_normal
-        rho_d = diffuse_reflectance(scene, hits.triangle, hits.u, hits.v, material)
+        rho_d = diffuse_reflectance(scene, hits, material)
         lobe = None if light_area is None else GlossyLobe.at(scene, material, direction)
         add_direct_light(scene, tracer, radiance, path, throughput, hits.position, normal,
                          geometric, rho_d, rng=rng, glossy=lobe)

@@ -134,7 +134,7 @@ def trace_visible_points(scene, tracer, camera, pixel, materials, *, rng, shadow
         side = np.where(entering, 1.0, -1.0)[:, None]
         normal = side * hits.shading_normal
         geometric = side * hits.geometric_normal
-        rho_d = diffuse_reflectance(scene, hits.triangle, hits.u, hits.v, material)
+        rho_d = diffuse_reflectance(scene, hits, material)
         if shadow_rays:
             add_direct_light(scene, tracer, direct, path, throughput, hits.position, normal,
                              geometric, rho_d, rng=rng)

@@ -152,23 +152,25 @@ def texture_coordinates(corner_uv, triangle, u, v):
 
 # The diffuse reflectance at hits: the one place every pass reads it
 
-def diffuse_reflectance(scene, triangle, u, v, material=None):
-    """rho_d at points on the scene's triangles: ``Kd`` of the material, times
-    ``T(u, v)`` where the triangle is textured. (n, 3) float64, a new array.
+def diffuse_reflectance(scene, hits, material, rows=None):
+    """rho_d at hits: ``Kd`` of their material, times ``T(u, v)`` where the triangle hit
+    is textured. (n, 3) float64, a new array.
 
     Parameters
     ----------
     scene : Scene
-    triangle : (n,) int, the triangles hit (no misses)
-    u, v : (n,) float, the hits' barycentrics (``Hits.u``, ``Hits.v``)
-    material : (n,) int or None, the triangles' materials, if the caller has them
+    hits : support.trace.Hits, with their triangles and barycentrics (a miss, triangle
+        -1, takes its material's Kd)
+    material : (n,) int, the material of each (of each of the ``rows``)
+    rows : (n,) int or None, the rows of ``hits`` to take (None: all of them)
     """
-    if material is None:
-        material = np.take(scene.triangle_material, triangle)
     reflectance = take(scene.diffuse, material)
-    if scene.textured is not None:
-        apply_textures(scene, reflectance, triangle, u, v)
-    return reflectance
+    if scene.textured is None:
+        return reflectance               # no texture: the table alone, nothing more to do
+    if rows is None:
+        return apply_textures(scene, reflectance, hits.triangle, hits.u, hits.v)
+    return apply_textures(scene, reflectance, np.take(hits.triangle, rows),
+                          np.take(hits.u, rows), np.take(hits.v, rows))
 
 
 def apply_textures(scene, values, triangle, u, v):

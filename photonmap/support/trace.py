@@ -43,8 +43,9 @@ class Hits:
     geometric_normal : (n, 3) float64, unit normal of the triangle, as it is wound
     shading_normal : (n, 3) float64, unit normal interpolated from the vertex normals;
         the same (read-only) array as ``geometric_normal`` where no hit is smooth
-    u, v : (n,) float64, the barycentrics of the hit on its triangle (0 for a miss):
-        ``position = v0 + u (v1 - v0) + v (v2 - v0)``
+    u, v : (n,) float64, the barycentrics of the hit on its triangle (0 for a miss),
+        ``position = v0 + u (v1 - v0) + v (v2 - v0)``, which a texture look-up needs;
+        None where the scene has no texture (nothing reads them, so no hit keeps them)
     """
 
     hit: np.ndarray
@@ -83,10 +84,15 @@ class Hits:
             shading = geometric
         else:
             shading = take(self.shading_normal, index)
+        if self.u is None:
+            u = None
+            v = None
+        else:
+            u = np.take(self.u, index)
+            v = np.take(self.v, index)
         return Hits(np.take(self.hit, index), np.take(self.distance, index),
                     take(self.position, index), np.take(self.triangle, index),
-                    np.take(self.material, index), geometric, shading,
-                    np.take(self.u, index), np.take(self.v, index))
+                    np.take(self.material, index), geometric, shading, u, v)
 
 
 def ray_epsilon(scene):
@@ -130,6 +136,8 @@ class RayTracer:
             np.einsum("mvj,mj->mv", scene.vertex_normals, self.geometric_normal), 1.0,
             rtol=0.0, atol=1e-9), axis=1)                         # (m,) bool
         self.any_smooth = bool(self.smooth.any())
+        # Hits keep their barycentrics where a texture is looked up with them
+        self.textured = scene.textured is not None
         self.embree = rtcore_scene.EmbreeScene()
         mesh_construction.TriangleMesh(self.embree, scene.triangles.astype(np.float32))
 
@@ -220,6 +228,9 @@ class RayTracer:
         distance[miss] = np.inf
         if shading is geometric:
             geometric.flags.writeable = False
+        if not self.textured:
+            u = None                       # nothing reads them: no hit keeps them
+            v = None
         return Hits(hit, distance, position, index, material, geometric, shading, u, v)
 
     def _shading_normal(self, index, u, v, geometric, hit):
