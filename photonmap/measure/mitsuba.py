@@ -18,8 +18,8 @@ The conversion, term by term:
   takes a ``bitmap`` texture of its image file, which Mitsuba decodes from sRGB and looks
   up bilinearly with ``wrap_mode = repeat`` at its defaults, as photonmap does. Mitsuba
   has no texture that multiplies by a constant, so a textured material with another
-  ``Kd``, with a mirror or glass part, or with triangles that lack texture coordinates
-  raises ValueError.
+  ``Kd``, with a mirror, glass or glossy part, or with triangles that lack texture
+  coordinates raises ValueError.
 - **Materials**: ``rho_d`` a Lambertian ``diffuse`` made two-sided (``twosided``), as
   photonmap's diffuse surfaces are; ``rho_s`` a perfect mirror (``conductor`` with
   ``material = "none"``: Fresnel reflectance 1) scaled by ``rho_s``; ``rho_t`` a smooth
@@ -119,8 +119,9 @@ def textured_diffuse(material):
     """The two-sided diffuse BSDF whose reflectance is the material's texture (plain
     dict); ValueError unless the texture is all of the reflectance (see the module's
     docstring)."""
-    if (np.any(material.specular > 0) or np.any(material.transmission > 0)
-            or not np.all(material.diffuse == 1.0) or not material.texture.srgb):
+    others = (material.specular, material.transmission, material.glossy)
+    if (any(np.any(part > 0) for part in others) or not np.all(material.diffuse == 1.0)
+            or not material.texture.srgb):
         raise ValueError(f"material {material.name!r}: a texture converts to Mitsuba only "
                          "on a diffuse material of Kd 1 (photonmap/measure/mitsuba.py)")
     return {"type": "twosided", "bsdf": {"type": "diffuse", "reflectance": {
