@@ -50,6 +50,7 @@ import numpy as np
 from .glossy_passes import photon_glossy_bounce, roulette_with_glossy
 from .scatter_log import (ABSORBED, DIFFUSE, ESCAPED, GLOSSY, REFRACTED, SPECULAR, PassLog,
                           ScatterStats, Survivors, group_survivors)
+from .scene.texture import diffuse_reflectance
 from .store import PhotonRecords, cache_photons
 from .support.optics import dielectric_interface, mirror_direction
 from .support.sampling import channel_max, diffuse_bounce, take
@@ -180,9 +181,12 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
                                         flight.path, bounce, scene.is_diffuse)
         log.add(records, np.take(flight.photon, cached))
 
-        # Russian roulette: absorbed, reflected or refracted (or escaped: no hit)
-        reflectances = [None if table is None else take(table, material) for table in parts]
-        probabilities = roulette_probabilities(flight.power, *reflectances)
+        # Russian roulette: absorbed, reflected or refracted (or escaped: no hit); rho_d
+        # is the texture's where the photon landed on one
+        rho_d = None if parts[0] is None else diffuse_reflectance(scene, hits, material)
+        rho_s = None if parts[1] is None else take(parts[1], material)
+        rho_t = None if parts[2] is None else take(parts[2], material)
+        probabilities = roulette_probabilities(flight.power, rho_d, rho_s, rho_t)
         if glossy is None:
             probabilities += (np.zeros(len(flight)),)
         else:                                   # P_g after P_d, P_s and P_t
@@ -209,7 +213,7 @@ def scatter_survivors(scene, tracer, hits, facing, material, flight, outcome, pr
     numbers: two per diffuse survivor, then one per refracted one, then two per glossy
     one.
     """
-    survivors = group_survivors(scene, material, outcome, probabilities)
+    survivors = group_survivors(scene, hits, material, outcome, probabilities)
     order = survivors.order
     # the hit points become the new rays' origins, moved off the surface lobe by lobe
     origin = take(hits.position, order)

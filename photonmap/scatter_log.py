@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .scene.texture import diffuse_reflectance
 from .store import PhotonRecords
 from .support.sampling import take
 
@@ -127,13 +128,14 @@ class Survivors:
     reflectance: np.ndarray
 
 
-def group_survivors(scene, material, outcome, probabilities):
+def group_survivors(scene, hits, material, outcome, probabilities):
     """The survivors of one bounce's roulette, grouped by outcome, with the P_x and rho_x
     of each one's outcome: bookkeeping, handed out written.
 
-    ``material`` (n,) int64 and ``outcome`` (n,) are the bounce's, ``probabilities`` its
-    (p_d, p_s, p_t) or, with glossy lobes, (p_d, p_s, p_t, p_g), (n,) each. Returns
-    :class:`Survivors`.
+    ``hits`` (support.trace.Hits), ``material`` (n,) int64 and ``outcome`` (n,) are the
+    bounce's, ``probabilities`` its (p_d, p_s, p_t) or, with glossy lobes, (p_d, p_s, p_t,
+    p_g), (n,) each; rho_d is the texture's where a diffuse survivor landed on one.
+    Returns :class:`Survivors`.
     """
     if len(probabilities) == GLOSSY:            # no glossy lobe: no GLOSSY outcome either
         probabilities = tuple(probabilities) + (np.zeros(len(outcome)),)
@@ -144,10 +146,11 @@ def group_survivors(scene, material, outcome, probabilities):
     t = s + counts[REFRACTED]
     lobes = {DIFFUSE: slice(0, d), SPECULAR: slice(d, s), REFRACTED: slice(s, t),
              GLOSSY: slice(t, len(order))}
-    tables = {DIFFUSE: scene.diffuse, SPECULAR: scene.specular, REFRACTED: scene.transmission,
-              GLOSSY: scene.glossy}
+    tables = {SPECULAR: scene.specular, REFRACTED: scene.transmission, GLOSSY: scene.glossy}
     material = np.take(material, order)
     probability = np.concatenate([np.take(probabilities[lobe], order[lobes[lobe]])
                                   for lobe in lobes])
-    reflectance = np.concatenate([take(tables[lobe], material[lobes[lobe]]) for lobe in lobes])
-    return Survivors(order, lobes, material, probability, reflectance)
+    reflectance = [diffuse_reflectance(scene, hits, material[lobes[DIFFUSE]],
+                                       rows=order[lobes[DIFFUSE]])]
+    reflectance += [take(tables[lobe], material[lobes[lobe]]) for lobe in tables]
+    return Survivors(order, lobes, material, probability, np.concatenate(reflectance))
