@@ -34,7 +34,12 @@ Beyond the lecture: the slides sum "all photons within a sphere of radius r of P
 sphere of a given radius. This code takes the sphere of the k nearest photons (r is the
 distance to the k-th, as Jensen does) but no larger than ``max_radius``; where fewer than k
 photons lie within ``max_radius``, r is ``max_radius`` itself, since that is the disc that
-was searched. A photon counts only if its surface normal agrees with the query's
+was searched. The sum takes the photons *within* the sphere, as the slide says: the k-th
+photon, which sets r, lies on it and is left out. Jensen's estimate counts it, and then
+reads a uniform density lambda as lambda k / (k - 1) (the area out to the k-th of photons
+spread at random has E[1 / A] = lambda / (k - 1)): 1% high at k = 100, 11% at k = 10.
+With the k-th left out, k - 1 photons lie uniformly inside the disc, and every filter
+reads lambda. A photon counts only if its surface normal agrees with the query's
 (``n_p . n >= normal_cos``), so that photons on the other side of a thin wall, or on the
 other wall of a corner, do not leak into this surface: a test the slides do not have.
 Nor do they have the cone and Gaussian filters, or final gathering
@@ -80,7 +85,8 @@ def irradiance_estimate(photon_map, position, normal, *, k, max_radius, filter="
 
     The photons are the k nearest within ``max_radius`` (the map's look-up,
     :meth:`store.PhotonMap.nearest`); r is the distance to the k-th, or ``max_radius``
-    where fewer were found.
+    where fewer were found, and the photons summed are those within r: the k-th, on the
+    sphere, is left out.
 
     Parameters
     ----------
@@ -116,11 +122,15 @@ def irradiance_estimate(photon_map, position, normal, *, k, max_radius, filter="
         found = index < len(photon_map)                           # (b, k)
         safe = np.where(found, index, 0)
         # The disc: out to the k-th photon, or the whole max_radius if fewer were found
-        r = np.where(found[:, -1] & ~fewer_than_k, distance[:, -1], max_radius)
+        from_kth = found[:, -1] & (not fewer_than_k)
+        r = np.where(from_kth, distance[:, -1], max_radius)
         r = np.maximum(r, floor)
+        # Within the sphere: the k-th photon, where it sets r, lies on it and is left out
+        inside = found.copy()
+        inside[:, -1] &= ~(from_kth & (distance[:, -1] >= floor))
         # The normal test keeps photons from leaking through walls and corners
         agree = np.einsum("bkj,bj->bk", photon_map.normal_of(safe), normal[start:stop])
-        counts = found & (agree >= normal_cos)
+        counts = inside & (agree >= normal_cos)
         weight = np.where(counts, filter_weights(np.where(found, distance, 0.0), r[:, None],
                                                  filter), 0.0)
         flux = np.einsum("bk,bkj->bj", weight, photon_power[safe].astype(np.float64))

@@ -350,7 +350,7 @@ MISTAKES = {
     "1C.2": ("distance_upper_bound=max_radius", "distance_upper_bound=np.inf"),
     "2C.1": ("return (1.0 - distance / (CONE_K * radius)) / (1.0 - 2.0 / (3.0 * CONE_K))",
              "return 1.0 - distance / (CONE_K * radius)"),
-    "2C.2": ("counts = found & (agree >= normal_cos)", "counts = found"),
+    "2C.2": ("counts = inside & (agree >= normal_cos)", "counts = inside"),
     "2C.3": ("return reflectance / np.pi * irradiance", "return reflectance * irradiance"),
     "2D.1": ("return axis, cos_max, 2.0 * np.pi * (1.0 - cos_max)",
              "return axis, cos_max, np.pi * (1.0 - cos_max)"),

@@ -599,8 +599,9 @@ def test_k_larger_than_the_number_of_photons(gather, store):
 
 def test_all_photons_at_one_point(gather, store):
     """500 photons on one point. At that point the k-th distance is 0: the radius floor
-    (1e-4 max_radius) keeps E = total / (pi floor^2) finite; at 0.01 from it, the disc
-    reaches the pile and E = total / (pi 0.01^2); beyond max_radius, 0."""
+    (1e-4 max_radius) keeps E = 50 dPhi / (pi floor^2) finite; at 0.01 from it, the disc
+    reaches the pile and its k-th photon, which sets r, is left out: E = 49 dPhi /
+    (pi 0.01^2); beyond max_radius, 0."""
     photon_map = point_map(store, np.tile([0.3, 0.0, 0.2], (500, 1)))
     query = np.array([[0.3, 0, 0.2], [0.31, 0, 0.2], [0.9, 0, 0.2]])
     normal = np.tile([0.0, 1, 0], (3, 1))
@@ -611,10 +612,12 @@ def test_all_photons_at_one_point(gather, store):
                                                         max_radius=0.1)
     assert np.all(np.isfinite(irradiance))
     assert irradiance[0, 0] == pytest.approx(50 * 1e-3 / (np.pi * (1e-5) ** 2), rel=1e-6)
-    assert irradiance[1, 0] == pytest.approx(50 * 1e-3 / (np.pi * 0.01**2), rel=1e-5)
+    assert irradiance[1, 0] == pytest.approx(49 * 1e-3 / (np.pi * 0.01**2), rel=1e-5)
     assert np.array_equal(irradiance[2], np.zeros(3))
-    # k = 50 of the 500 count: the estimate holds a tenth of the pile's power
-    assert irradiance[1, 0] * np.pi * radius[1] ** 2 == pytest.approx(total / 10, rel=1e-5)
+    # 49 of the 500 count (the 50th sets the radius): the estimate holds 49/500 of the
+    # pile's power
+    assert irradiance[1, 0] * np.pi * radius[1] ** 2 == pytest.approx(total * 49 / 500,
+                                                                      rel=1e-5)
 
 
 def test_one_photon_and_no_photon():

@@ -120,9 +120,10 @@ plt.show()
 #
 # Along a line across the floor, in front of the small box, the direct light falls into the
 # box's shadow and comes back out. A small $k$ gives a small sphere: sharp, but noisy. The
-# sphere always holds $k$ photons; what is random is the radius $r$ it takes to hold them,
-# so the estimate $k\,\Delta\Phi / (\pi r^2)$ varies from point to point and from one map
-# to the next (its relative standard deviation is about $1/\sqrt{k}$). A large $k$ gives a
+# sphere always ends at the $k$-th photon; what is random is the radius $r$ it takes to
+# reach it, so the estimate $(k-1)\,\Delta\Phi / (\pi r^2)$ (the $k - 1$ photons within
+# the sphere: the $k$-th lies on it) varies from point to point and from one map to the
+# next (its relative standard deviation is about $1/\sqrt{k}$). A large $k$ gives a
 # large sphere: smooth, but it averages the light over a disc that reaches into the shadow
 # and out of it: blur, a **bias**. Averaging more maps of the same size does not remove
 # it; only a smaller sphere does.
@@ -154,12 +155,13 @@ plt.show()
 # The mean of six maps still holds a sixth of their variance, which is taken off, as lesson
 # 7 does: $\mathrm{bias}^2 \approx \overline{(\bar E - E)^2} - \mathrm{variance}/6$.
 #
-# Variance falls like $1/k$. Bias² grows with $k$ where the sphere grows into the shadow,
-# and it is large at the smallest $k$ as well: the sphere ends at the $k$-th photon, and for
-# photons spread at random (a Poisson process of density $\lambda$) the mean of
-# $k / (\pi r^2)$ is $\lambda\,k/(k-1)$, too high by a factor that matters only for a
-# small $k$. The best $k$ is the one of the least mean squared error; it need not be where
-# the two curves cross (both are printed below the plot).
+# Variance falls like $1/k$. Bias² grows with $k$ where the sphere grows into the shadow.
+# Why the $k$-th photon is left out of the sum: for photons spread at random (a Poisson
+# process of density $\lambda$) the mean of $(k-1) / (\pi r^2)$ is $\lambda$, where
+# $k / (\pi r^2)$, Jensen's estimate with the $k$-th photon counted, reads
+# $\lambda\,k/(k-1)$: 11% too high at $k = 10$. The best $k$ is the one of the least mean
+# squared error; it need not be where the two curves cross (both are printed below the
+# plot).
 
 # %%
 maps = [direct_photon_map(100_000) for _ in range(6)]      # six independent maps
@@ -174,7 +176,7 @@ bias2, variance = np.array(bias2), np.array(variance)
 
 fig, ax = plt.subplots(figsize=(8, 4.5))
 ax.loglog(ks, variance, "o-", label="variance (noise)")
-ax.loglog(ks, bias2, "s-", label="bias² (blur, and k/(k-1) at small k)")
+ax.loglog(ks, bias2, "s-", label="bias² (blur)")
 ax.loglog(ks, variance + bias2, "k^-", label="mean squared error")
 ax.set(xlabel="photons per estimate k", ylabel="squared error [(W/m²)²]",
        title="noise against blur along the line (6 maps of 100,000 photons)")

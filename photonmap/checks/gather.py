@@ -56,14 +56,17 @@ def polar_uniform_map(centre, radius, irradiance, rings=200, spokes=16):
 
 
 def brute_force_irradiance(photon_map, position, normal, k, max_radius, normal_cos):
-    """The estimate written the slow way: sort all distances for each query point."""
+    """The estimate written the slow way: sort all distances for each query point. The
+    photons summed lie within the sphere: the k - 1 nearest, the k-th setting r (or all
+    of those within max_radius, where fewer than k are)."""
     photon_position = photon_map.position.astype(np.float64)
     result = np.zeros((len(position), 3))
     for i in range(len(position)):                     # a check's brute force: few points
         distance = np.linalg.norm(photon_position - position[i], axis=1)
         order = np.argsort(distance)[:k]
-        inside = order[distance[order] <= max_radius]
-        r = distance[order[-1]] if len(inside) == k else max_radius
+        found = order[distance[order] <= max_radius]
+        r = distance[order[-1]] if len(found) == k else max_radius
+        inside = found[:-1] if len(found) == k else found      # the k-th sets r: left out
         agree = photon_map.normal[inside].astype(np.float64) @ normal[i] >= normal_cos
         result[i] = (photon_map.power[inside][agree].astype(np.float64).sum(axis=0)
                      / (np.pi * r * r))
@@ -133,7 +136,7 @@ def check_filtered_estimates_agree_with_the_box_on_uniform_light(step):
     for kind in ("cone", "gaussian"):
         other, _ = step.irradiance_estimate(photon_map, query, normal, k=100,
                                             max_radius=0.2, filter=kind)
-        # both are unbiased up to the k/(k-1) of the box; the filtered one is noisier
+        # all three are unbiased on uniform light; the filtered ones are noisier
         expect_close(other[:, 0].mean(), box[:, 0].mean(),
                      f"mean irradiance of a uniformly lit plane with the {kind} filter "
                      "[W/m^2], against the box filter's", rtol=0.03)
@@ -153,24 +156,28 @@ def check_estimate_equals_a_brute_force_neighbour_sum(step):
 
 
 @grades("2C.2")
-def check_a_uniformly_lit_plane_gives_e_times_k_over_k_minus_1(step):
-    # Photons of a Poisson process of density lambda: E[k / (pi r_k^2)] = lambda k/(k-1).
-    # 400 query points on a grid spaced wider than two radii: nearly independent
-    # estimates, whose mean is tested within 4 standard errors.
+def check_a_uniformly_lit_plane_gives_its_irradiance(step):
+    # Photons of a Poisson process of density lambda: the k - 1 photons within the sphere
+    # of the k-th give E[(k - 1) / (pi r_k^2)] = lambda, where counting the k-th too
+    # reads lambda k / (k - 1), 11% high at k = 10 (7 standard errors here). 400 query
+    # points on a grid spaced wider than two radii: nearly independent estimates, whose
+    # mean is tested within 4 standard errors.
     n = 200_000
     power = 3.0
-    k = 100
     photon_map = plane_map(n, power, seed=4)
     query, normal = grid_on_the_plane()
-    irradiance, _ = step.irradiance_estimate(photon_map, query, normal, k=k, max_radius=0.2)
-    expect_shape(irradiance, (400, 3), "irradiance at 400 points")
-    expected = power / 1.0 * k / (k - 1)                     # E = Phi / A, W/m^2
-    error = irradiance.std(axis=0, ddof=1) / np.sqrt(len(irradiance))
-    expect_within_sigma(irradiance.mean(axis=0), expected, error,
-                        "mean irradiance of a plane lit with 3 W/m^2, k = 100 [W/m^2]")
-    # each estimate's own noise is about 1/sqrt(k)
-    expect_close(irradiance[:, 0].std() / expected, 1 / np.sqrt(k),
-                 "relative spread of the estimates at k = 100", rtol=0.25)
+    for k in (10, 100):
+        irradiance, _ = step.irradiance_estimate(photon_map, query, normal, k=k,
+                                                 max_radius=0.2)
+        expect_shape(irradiance, (400, 3), "irradiance at 400 points")
+        expected = power / 1.0                                # E = Phi / A, W/m^2
+        error = irradiance.std(axis=0, ddof=1) / np.sqrt(len(irradiance))
+        expect_within_sigma(irradiance.mean(axis=0), expected, error,
+                            f"mean irradiance of a plane lit with 3 W/m^2, k = {k} [W/m^2]")
+        # each estimate's own noise: (k - 1) / A with A ~ Gamma(k, lambda) has a relative
+        # standard deviation of 1 / sqrt(k - 2)
+        expect_close(irradiance[:, 0].std() / expected, 1 / np.sqrt(k - 2),
+                     f"relative spread of the estimates at k = {k}", rtol=0.25)
 
 
 @grades("2C.2")
