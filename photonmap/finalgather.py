@@ -50,7 +50,7 @@ import numpy as np
 
 from .specular import choose_one_branch
 from .store import decode_unit
-from .support.optics import facing
+from .support.geometry import facing
 from .support.parallel import PassContext, run_tasks
 from .support.sampling import diffuse_bounce, dot, take
 from .support.texels import TexelGrid

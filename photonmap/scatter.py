@@ -41,8 +41,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .specular import dielectric_interface, mirror_direction
 from .store import PhotonRecords
-from .support.optics import dielectric_interface, mirror_direction
 from .support.sampling import channel_max, diffuse_bounce, take
 from .support.trace import offset_origin
 
@@ -318,7 +318,7 @@ def dielectric_bounce(direction, shading_normal, geometric_normal, ior, u):
 
     ``ior`` (n,) is the index of the material; a ray arriving from the back of the surface
     (along the outward geometric normal) is leaving the material, so eta = 1 / ior for it
-    (:func:`optics.dielectric_interface`). ``u`` (n,) uniform in [0, 1) chooses: reflected
+    (:func:`specular.dielectric_interface`). ``u`` (n,) uniform in [0, 1) chooses: reflected
     where u < F. The photon's power does not change: choosing with probability F is
     itself the Fresnel weight, and flux takes no 1/eta^2 (that is radiance's).
     """

@@ -19,9 +19,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-STEPS = ("emit", "scatter", "store", "gather", "caustics", "sampling", "optics")
+STEPS = ("emit", "scatter", "store", "gather", "caustics", "specular", "sampling")
 MODULES = {step: f"photonmap.{step}" for step in STEPS}     # where each step's reference is
-MODULES.update(sampling="photonmap.support.sampling", optics="photonmap.support.optics")
+MODULES.update(sampling="photonmap.support.sampling")
 DATA = Path(__file__).parent / "data"
 
 

@@ -14,7 +14,7 @@ from scipy import integrate
 from photonmap import load_scene
 
 from photonmap.measure import closed_form
-from photonmap.support.optics import refract
+from photonmap.specular import refract
 from photonmap.support.sampling import dot
 from photonmap.support.trace import RayTracer
 
@@ -129,7 +129,7 @@ def load_scene_with_subdivisions(scene, subdivisions):
 
 def test_ball_lens_focus_matches_snell_through_the_scene_sphere():
     # Parallel rays at height h above the axis, traced through the ball-lens scene's own
-    # glass sphere (the tessellated mesh, smooth normals, optics.refract), cross the axis
+    # glass sphere (the tessellated mesh, smooth normals, specular.refract), cross the axis
     # at z(h) = f + a h^2 + ...: the paraxial limit is f = n R / (2 (n - 1)) = 1.5 R.
     scene = load_scene("ball-lens")
     tracer = RayTracer(scene, workers=1)

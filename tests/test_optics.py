@@ -19,7 +19,7 @@ import pytest
 
 @pytest.fixture
 def optics(impl):
-    return impl("optics")
+    return impl("specular")
 
 
 def incoming(theta_degrees):

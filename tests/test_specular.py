@@ -260,7 +260,7 @@ def test_one_branch_picks_by_flux_so_rays_leaving_dense_glass_keep_their_weight(
     # from bounce to bounce. Choosing by the radiance weights (F against 16 (1 - F)) made
     # the reflection ten times rarer and ten times heavier at every internal bounce.
     from photonmap.specular import one_branch_rays
-    from photonmap.support.optics import specular_branches
+    from photonmap.specular import specular_branches
 
     scene = glass_balls_in_a_mirror_box({"transmission": 1.0, "ior": 4.0})
     tracer = RayTracer(scene, workers=1)
@@ -348,7 +348,7 @@ def test_one_branch_keeps_the_expected_weight_of_each_branch():
     # weight carried by the rays that took each branch is that branch's w (unbiased),
     # within 4 standard errors of the sample; each branch is taken in proportion to its w.
     from photonmap.specular import one_branch_rays
-    from photonmap.support.optics import specular_branches
+    from photonmap.specular import specular_branches
 
     scene = glass_balls_in_a_mirror_box(
         {"specular": 0.5, "transmission": 0.5, "ior": 1.0001})   # half mirror, half glass

@@ -63,7 +63,7 @@ def store(impl):
 
 @pytest.fixture
 def optics(impl):
-    return impl("optics")
+    return impl("specular")
 
 
 def scene_data(name):
@@ -293,7 +293,7 @@ def test_index_one_glass_vanishes_from_the_photon_map(scatter):
     # The same photons leave the light in both scenes (the same seed), and each meets the
     # floor where it would without the glass. (A photon grazing the ball's rim, where the
     # smooth normal leans past the ray, once took cos(theta_i) = 0 for total reflection:
-    # optics.dielectric_interface turns to the facet's normal there.)
+    # specular.dielectric_interface turns to the facet's normal there.)
     # Matched one to one by nearest position:
     from scipy.spatial import cKDTree
 

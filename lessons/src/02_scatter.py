@@ -282,5 +282,5 @@ print(f"emitted {stats.emitted:,} photons, stored {stats.stored:,}; outcomes: "
 # 4. Give the red wall $\rho_d = 1$ in every channel. How long is a photon's path now,
 #    on average? Why must a bounce cap exist, and what does `stats.cut_power` tell you?
 #
-# **See also:** `photonmap/scatter.py`, `photonmap/support/optics.py` (mirror, Snell, Fresnel),
+# **See also:** `photonmap/scatter.py`, `photonmap/specular.py` (mirror, Snell, Fresnel),
 # `tests/test_scatter.py`; next lesson: `03_store.ipynb`.

@@ -241,5 +241,5 @@ plt.show()
 # 4. Render with the caustic photons left in the global map and no caustic map. What does
 #    the focus look like, and why would counting them in both maps be wrong?
 #
-# **See also:** `photonmap/caustics.py`, `photonmap/support/optics.py`, `scenes/cornell-spheres.toml`,
+# **See also:** `photonmap/caustics.py`, `photonmap/specular.py`, `scenes/cornell-spheres.toml`,
 # `scenes/caustic-ring.toml`; next lesson: `06_render.ipynb`.

@@ -34,7 +34,7 @@ import numpy as np
 
 from photonmap import emit, load_scene, scatter, store
 
-from photonmap.support import optics
+from photonmap import specular
 from photonmap import gather           # the module under study in section 4
 from photonmap.measure.closed_form import furnace_radiance
 from photonmap.support.image import relative_mse
@@ -128,7 +128,7 @@ print(f"image mean {result.image[..., 0].mean():.4f} against the closed form {ex
 # %% [markdown]
 # ## 2. Index of refraction and total internal reflection
 #
-# `optics.fresnel_dielectric(cos_i, eta)` gives the reflected fraction $F$ of unpolarised
+# `specular.fresnel_dielectric(cos_i, eta)` gives the reflected fraction $F$ of unpolarised
 # light, with $\eta = n_t / n_i$ seen from the side the light comes from. At normal
 # incidence $F = ((\eta - 1)/(\eta + 1))^2$: nothing at $\eta = 1$ (the glass vanishes),
 # 2% for water, 36% at $\eta = 4$. Leaving the denser medium ($\eta < 1$), $F = 1$ past the
@@ -140,10 +140,11 @@ theta = np.linspace(0, np.pi / 2, 2001)
 cos_i = np.cos(theta)
 fig, (enter, leave) = plt.subplots(1, 2, figsize=(11, 3.6), sharey=True)
 for ior in [1.0, 1.0001, 1.33, 2.5, 4.0]:
-    enter.plot(np.degrees(theta), optics.fresnel_dielectric(cos_i, np.full_like(cos_i, ior)),
+    enter.plot(np.degrees(theta),
+               specular.fresnel_dielectric(cos_i, np.full_like(cos_i, ior)),
                label=f"n = {ior}")
     leave.plot(np.degrees(theta),
-               optics.fresnel_dielectric(cos_i, np.full_like(cos_i, 1 / ior)),
+               specular.fresnel_dielectric(cos_i, np.full_like(cos_i, 1 / ior)),
                label=f"n = {ior}: critical {np.degrees(np.arcsin(1 / ior)):.1f}°")
 enter.set(xlabel="angle of incidence [degrees]", ylabel="Fresnel reflectance F",
           title="entering the glass (eta = n)")
@@ -155,7 +156,7 @@ plt.show()
 
 # %% [markdown]
 # Exactly at the critical angle $\sin^2\theta_t = 1$; just past it there is no refracted
-# ray at all, and `optics.refract` returns the mirror direction with `total = True`. The
+# ray at all, and `specular.refract` returns the mirror direction with `total = True`. The
 # values stay finite and the directions unit length at every one of these angles:
 
 # %%
@@ -164,9 +165,9 @@ critical = np.arcsin(1 / ior)
 angles = np.array([critical - 1e-6, critical, critical + 1e-9, np.pi / 2])
 direction = np.stack([np.sin(angles), np.zeros(4), -np.cos(angles)], axis=1)
 normal = np.tile([0.0, 0.0, 1.0], (4, 1))
-refracted, total = optics.refract(direction, normal, np.full(4, 1 / ior))
-for angle, t, f, r in zip(angles, total, optics.fresnel_dielectric(np.cos(angles),
-                                                                    np.full(4, 1 / ior)),
+refracted, total = specular.refract(direction, normal, np.full(4, 1 / ior))
+for angle, t, f, r in zip(angles, total, specular.fresnel_dielectric(np.cos(angles),
+                                                                      np.full(4, 1 / ior)),
                           refracted):
     print(f"theta - theta_c = {angle - critical:+.1e} rad: F = {f:.6f}, total = {t}, "
           f"|t| = {np.linalg.norm(r):.12f}")
@@ -335,7 +336,7 @@ for case, change in broken.items():
 #    (`--impl scatter=my_scatter.py`).
 # 2. **Fresnel.** Write `fresnel_dielectric` yourself and make
 #    `pytest tests/test_stability.py -k "fresnel or internal or grazing"` pass with
-#    `--impl optics=my_optics.py`. Which case fails first if you forget the test for
+#    `--impl specular=my_specular.py`. Which case fails first if you forget the test for
 #    total internal reflection?
 # 3. **Scale.** Set `trace.RELATIVE_EPSILON` to an absolute 1e-5 m instead of a fraction of
 #    the scene's size, and run `pytest tests/test_stability.py -k scaled`. Which scale

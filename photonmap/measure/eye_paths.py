@@ -13,10 +13,10 @@ steps once:
   power), the survivors weighted rho_x / P_x; or, where no path may be absorbed, the
   same P_x scaled to add up to 1;
 - the new directions (:func:`bounce_directions`): cosine-weighted about the shading
-  normal (``sampling.diffuse_bounce``), mirrored (``optics.mirror_direction``), or
+  normal (``sampling.diffuse_bounce``), mirrored (``specular.mirror_direction``), or
   reflected with the Fresnel probability F and refracted otherwise
   (``scatter.dielectric_bounce``, the photons' own), a refracted eye ray's radiance taking
-  1/eta^2 (``optics.radiance_scale``): eye rays carry radiance.
+  1/eta^2 (``specular.radiance_scale``): eye rays carry radiance.
 """
 
 from dataclasses import dataclass
@@ -25,7 +25,7 @@ import numpy as np
 
 from ..direct import direct_light
 from ..scatter import dielectric_bounce, roulette_probabilities
-from ..support.optics import mirror_direction, radiance_scale
+from ..specular import mirror_direction, radiance_scale
 from ..support.sampling import channel_max, diffuse_bounce, dot, take
 
 
@@ -114,7 +114,7 @@ def bounce_directions(direction, normal, geometric, entering, ior, rows, weight,
     from ``u`` (d, 2). ``normal`` and ``geometric`` (n, 3) are turned to the side the
     rays came from, ``entering`` (n,) says whether that is the front, and ``ior`` is (n,).
 
-    Mirrors and glass bounce as photons and eye rays do (``optics.mirror_direction``,
+    Mirrors and glass bounce as photons and eye rays do (``specular.mirror_direction``,
     ``scatter.dielectric_bounce``); a ray that crossed the surface was refracted, and its
     radiance takes 1/eta^2 (eye rays carry radiance).
     """

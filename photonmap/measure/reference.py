@@ -21,8 +21,8 @@ pixel filter, as the Mitsuba reference in ``tests/data/`` uses):
   again: next-event estimation has already counted that light.
 - **Specular chains are followed**: a mirror reflects and a dielectric reflects with the
   Fresnel probability F and refracts otherwise, as the photons do
-  (``optics.mirror_direction``, ``scatter.dielectric_bounce``), and a refracted eye ray's
-  radiance takes the factor 1/eta^2 (``optics.radiance_scale``): eye rays carry
+  (``specular.mirror_direction``, ``scatter.dielectric_bounce``), and a refracted eye ray's
+  radiance takes the factor 1/eta^2 (``specular.radiance_scale``): eye rays carry
   radiance, not flux.
 - **Russian roulette** picks the next bounce at every hit from the third on
   (:data:`ROULETTE_FROM`), with Jensen's probabilities P_x = max(rho_x * beta) / max(beta)

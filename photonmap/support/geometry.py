@@ -1,6 +1,8 @@
-"""Triangle geometry: unit normals from the winding, and areas."""
+"""Triangle geometry: unit normals from the winding, areas, and a normal turned to a ray."""
 
 import numpy as np
+
+from .sampling import dot
 
 
 def face_normals(triangles):
@@ -13,3 +15,8 @@ def face_normals(triangles):
 def triangle_areas(triangles):
     cross = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
     return 0.5 * np.linalg.norm(cross, axis=1)
+
+
+def facing(normal, direction):
+    """The normal flipped to the side ``direction`` comes from: dot(direction, n) <= 0."""
+    return np.where((dot(direction, normal) > 0.0)[:, None], -normal, normal)
