@@ -1,13 +1,25 @@
 """Step 2A, the rendering pass: ray trace the scene from the point of view of the camera.
 
-The lecture (2A): *"Ray trace the scene from the point of view of the camera."* This
-module runs the two passes of the slides, pass 1 (:func:`passes.build_maps`: the global
-photon map, 1A-1C, and the caustic map, 2D) and pass 2, the eye rays. Each eye ray is
-followed from the camera through mirrors and glass (:mod:`photonmap.specular`, 2B) to the
-diffuse surfaces it meets, and each diffuse point P is shaded by Jensen's sum
-(:mod:`photonmap.diffuse`): direct light by shadow rays (:mod:`photonmap.direct`), caustics
-from the caustic map (2D), indirect light from the global map (2C) or by final gathering
-(:mod:`photonmap.finalgather`). For each pixel sample:
+The lecture (2A): *"Ray trace the scene from the point of view of the camera."* The
+camera is a pinhole: a frame (:func:`camera_frame`: forward to ``look_at``, right, up), a
+film at distance 1 whose half size is tan(fov / 2) on the smaller image axis
+(:func:`film_half_size`), a sample at a place ``u`` inside each pixel
+(:func:`pixel_samples`) and the ray from the eye through it (:func:`eye_rays`):
+
+    x = column + u1,  y = row + u2           (row 0 at the top, u uniform on [0, 1)^2)
+    x_ndc = 2 x / width - 1,  y_ndc = 1 - 2 y / height
+    d = normalize(forward + x_ndc tan(fov_x / 2) right + y_ndc tan(fov_y / 2) up)
+
+Where an eye ray first meets an emitter, on the side it emits to, it sees its radiance
+L_e (:func:`emitted_radiance`).
+
+This module runs the two passes of the slides, pass 1 (:func:`passes.build_maps`: the
+global photon map, 1A-1C, and the caustic map, 2D) and pass 2, the eye rays. Each eye
+ray is followed from the camera through mirrors and glass (:mod:`photonmap.specular`, 2B)
+to the diffuse surfaces it meets, and each diffuse point P is shaded by Jensen's sum
+(:mod:`photonmap.diffuse`): direct light by shadow rays (:mod:`photonmap.direct`),
+caustics from the caustic map (2D), indirect light from the global map (2C) or by final
+gathering (:mod:`photonmap.finalgather`). For each pixel sample:
 
     L(x -> eye) = L_e(x)                                   emitters show their radiance
                 + sum_lights L_direct(x)                   shadow rays
@@ -44,7 +56,7 @@ from .specular import SPLIT_DEPTH, one_branch_rays, split_rays
 from .support.image import check_finite
 from .support.parallel import PassContext, open_workers, run_tasks
 from .support.progress import Timer, progress_bar
-from .support.sampling import dot, take
+from .support.sampling import dot, normalize, take
 from .support.trace import RayTracer
 
 # Pixels per chunk of the rendering pass (all their samples): small enough that the
@@ -136,6 +148,93 @@ def render(scene, settings=None, *, progress=False, workers=None):
                         components=components, worker_seconds=worker_seconds)
 
 
+# The camera's eye rays (2A): its frame, its film, the pixel samples, the rays through them
+
+def camera_frame(camera):
+    """The camera frame (forward, right, up), unit vectors, each (3,).
+
+    ``forward = normalize(look_at - position)``, ``right = normalize(forward x up)``,
+    ``up' = right x forward``: forward points into the scene, right to the image's right,
+    and up' is the camera's up made square to forward.
+    """
+    forward = camera.look_at - camera.position
+    forward = forward / np.linalg.norm(forward)
+    right = np.cross(forward, camera.up)
+    right = right / np.linalg.norm(right)
+    true_up = np.cross(right, forward)
+    return forward, right, true_up
+
+
+def film_half_size(camera):
+    """tan(fov_x / 2), tan(fov_y / 2): the film's half width and height at distance 1.
+
+    The field of view ``fov`` (degrees) spans the smaller image axis; the other follows
+    the image's aspect ratio (square pixels).
+    """
+    half_small = np.tan(np.radians(camera.fov) / 2.0)
+    aspect = camera.width / camera.height
+    if aspect >= 1.0:
+        return half_small * aspect, half_small
+    return half_small, half_small / aspect
+
+
+def pixel_samples(camera, pixel, jitter):
+    """Points on the film inside their pixels: ``(column + u1, row + u2)`` [pixels].
+
+    Parameters
+    ----------
+    camera : support.camera.Camera
+    pixel : (n,) int64, flat pixel index ``row * width + column`` (row 0 is the top)
+    jitter : (n, 2) float64 in [0, 1), the sample's place inside its pixel
+
+    Returns
+    -------
+    (n, 2) float64, film coordinates x (to the right) and y (down) in pixels
+    """
+    column = pixel % camera.width
+    row = pixel // camera.width
+    return np.stack([column + jitter[:, 0], row + jitter[:, 1]], axis=1)
+
+
+def eye_rays(camera, pixel, jitter):
+    """Rays from the eye through the film points of pixel samples (the pinhole camera).
+
+    The film point (x, y) of :func:`pixel_samples` maps to
+    ``x_ndc = 2 x / width - 1``, ``y_ndc = 1 - 2 y / height`` and to the direction
+    ``normalize(forward + x_ndc tan(fov_x / 2) right + y_ndc tan(fov_y / 2) up)``.
+
+    Parameters
+    ----------
+    camera : support.camera.Camera
+    pixel : (n,) int64, flat pixel index ``row * width + column``
+    jitter : (n, 2) float64 in [0, 1), the sample's place inside its pixel
+
+    Returns
+    -------
+    origin : (n, 3) float64, the eye
+    direction : (n, 3) float64, unit vectors
+    """
+    forward, right, up = camera_frame(camera)
+    half_x, half_y = film_half_size(camera)
+    film = pixel_samples(camera, pixel, jitter)
+    x_ndc = 2.0 * film[:, 0] / camera.width - 1.0
+    y_ndc = 1.0 - 2.0 * film[:, 1] / camera.height
+    direction = (forward[None, :] + (x_ndc * half_x)[:, None] * right[None, :]
+                 + (y_ndc * half_y)[:, None] * up[None, :])
+    origin = np.broadcast_to(camera.position, direction.shape).copy()
+    return origin, normalize(direction)
+
+
+def emitted_radiance(scene, hits, direction):
+    """The radiance L_e (n, 3) each ray sees of an emitter it hits, on the side it emits to.
+
+    Emitters emit on the side their geometric normal faces: a ray arriving against it
+    (``dot(direction, n_g) < 0``) sees the material's ``emission``, any other nothing.
+    """
+    entering = dot(direction, hits.geometric_normal) < 0.0
+    return np.where(entering[:, None], take(scene.emission, hits.material), 0.0)
+
+
 # Pass 2: eye rays, a tile of pixels (with all their samples) at a time
 
 @dataclass(frozen=True)
@@ -192,7 +291,7 @@ def render_tile(context, tile):
     components = Components(pixels)
     with timer("eye rays"):
         jitter = rng.random((len(pixel), 2))
-        origin, direction = context.camera.generate_rays(tile.start + pixel, jitter)
+        origin, direction = eye_rays(context.camera, tile.start + pixel, jitter)
     follow_eye_rays(context, origin, direction, pixel, lookup, components, timer, rng=rng)
     return components.sums, timer.seconds
 
@@ -221,8 +320,7 @@ def follow_eye_rays(context, origin, direction, pixel, lookup, components, timer
         through_specular = depth > 0
 
         # Emitters show their radiance, on the side they emit to
-        entering = dot(direction, hits.geometric_normal) < 0.0
-        emitted = np.where(entering[:, None], take(scene.emission, hits.material), 0.0)
+        emitted = emitted_radiance(scene, hits, direction)
         components.add("emitted", through_specular, pixel, weight * emitted)
 
         # The diffuse part: direct light, caustics and indirect light

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from photonmap.__main__ import main
-from photonmap.render import RenderSettings, render
+from photonmap.render import RenderSettings, camera_frame, render
 from photonmap.scene import SceneError, face_normals, load_scene, scene_from_dict
 from photonmap.scene.mtl import mtl_material, read_mtl
 from photonmap.scene.obj import read_obj
@@ -119,7 +119,7 @@ def test_a_bare_obj_is_framed_and_lit(tmp_path):
     assert tracer.intersect(origin, direction).hit[0]
     # every corner of the bounding box is inside the field of view
     corners = np.array([[x, y, 0.0] for x in (0, 9) for y in (0, 1)])
-    forward, _, _ = scene.camera.basis()
+    forward, _, _ = camera_frame(scene.camera)
     to_corner = corners - scene.camera.position
     cosine = to_corner @ forward / np.linalg.norm(to_corner, axis=1)
     assert np.all(cosine > np.cos(np.radians(scene.camera.fov / 2)))

@@ -23,6 +23,7 @@ from photonmap.measure.progressive import (PixelStatistics, ProgressiveSettings,
 from photonmap.measure.pixel_samples import sobol_point, sobol_point_2d
 from photonmap.measure.visible_points import (SLAB, PixelPass, VisiblePoints, gather_photons,
                                               pass_jitter, pixel_shifts_of_run)
+from photonmap.render import camera_frame, eye_rays, film_half_size
 from photonmap.scene import scene_from_dict
 from photonmap.support.trace import RayTracer
 
@@ -162,7 +163,7 @@ def blur_margin(scene, rows, radius, size=32):
     radiance on the plane is taken by finite differences of closed_form's formulas."""
     camera = scene.camera.resized(size, size)
     pixel = (np.arange(size * size).reshape(size, size)[rows, rows]).ravel()
-    origin, direction = camera.generate_rays(pixel, np.full((len(pixel), 2), 0.5))
+    origin, direction = eye_rays(camera, pixel, np.full((len(pixel), 2), 0.5))
     position = origin - (origin[:, 1] / direction[:, 1])[:, None] * direction   # on y = 0
     h = 0.01
     up = np.broadcast_to([0.0, 1.0, 0.0], position.shape)
@@ -238,7 +239,7 @@ def test_fixed_radius_converges_to_its_bias_and_ppm_to_the_answer():
     pixel = np.repeat(np.arange(256).reshape(16, 16)[rows, rows].ravel(), 16)
     offsets = (np.arange(4) + 0.5) / 4
     jitter = np.tile(np.stack(np.meshgrid(offsets, offsets), -1).reshape(-1, 2), (4, 1))
-    origin, direction = camera.generate_rays(pixel, jitter)
+    origin, direction = eye_rays(camera, pixel, jitter)
     floor = origin - (origin[:, 1] / direction[:, 1])[:, None] * direction
     blurred = 0.8 / np.pi * disc_average_of_point_light(floor, 0.6).mean()
 
@@ -282,8 +283,8 @@ def test_same_seed_same_image_whatever_the_workers():
 
 def pixel_of(camera, point):
     """(row, column) of the pixel that sees ``point`` (3,)."""
-    forward, right, up = camera.basis()
-    half_x, half_y = camera.half_extent()
+    forward, right, up = camera_frame(camera)
+    half_x, half_y = film_half_size(camera)
     d = point - camera.position
     d = d / (d @ forward)
     return (int((1 - (d @ up) / half_y) / 2 * camera.height),

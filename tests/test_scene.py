@@ -4,6 +4,7 @@ files refused with the file, the entry and the reason."""
 import numpy as np
 import pytest
 
+from photonmap.render import camera_frame
 from photonmap.scene import (SceneError, face_normals, list_scenes, load_scene,
                              scene_from_dict, triangle_areas)
 from photonmap.scene.shapes import rotation_matrix
@@ -40,7 +41,7 @@ def test_cornell_box_is_mitsubas_number_for_number():
     assert np.allclose(shape_named(scene, "red wall")[:, :, 0], -1)
     camera = scene.camera
     assert (camera.width, camera.height, camera.fov) == (256, 256, 39.3077)
-    forward, right, up = camera.basis()
+    forward, right, up = camera_frame(camera)
     assert np.allclose(right, [1, 0, 0])                          # red wall (x = -1) on the left
     assert len(scene.triangles) == 6 * 2 + 2 * 12
 

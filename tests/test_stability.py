@@ -37,7 +37,7 @@ import photonmap.commands as commands
 from photonmap.measure.closed_form import furnace_bounds, furnace_radiance
 from photonmap.support.memory import tree_node_bytes
 from photonmap.support.image import relative_mse
-from photonmap.render import RenderSettings, render
+from photonmap.render import RenderSettings, eye_rays, render
 from photonmap.scene import SCENE_DIR, load_scene, scene_from_dict
 from photonmap.support.trace import RayTracer
 
@@ -384,7 +384,7 @@ def test_lossless_glass_is_invisible_in_a_white_furnace(tmp_path, ior):
     assert abs(image.mean() - 2.0) < 0.03, image.mean()
     camera = scene.camera
     pixel = np.arange(camera.width * camera.height)
-    origin, direction = camera.generate_rays(pixel, np.full((len(pixel), 2), 0.5))
+    origin, direction = eye_rays(camera, pixel, np.full((len(pixel), 2), 0.5))
     hits = RayTracer(scene, workers=1).intersect(origin, direction)
     on_ball = hits.material == list(m.name for m in scene.materials).index("glass")
     assert on_ball.sum() > 30
@@ -534,8 +534,8 @@ def test_tiny_area_light_tends_to_a_point_lambertian_emitter():
     grid = (np.arange(8) + 0.5) / 8
     jitter = np.stack(np.meshgrid(grid, grid), axis=-1).reshape(-1, 2)     # (64, 2)
     pixel = np.repeat(np.arange(camera.width * camera.height), len(jitter))
-    origin, direction = camera.generate_rays(pixel, np.tile(jitter, (camera.width
-                                                                     * camera.height, 1)))
+    origin, direction = eye_rays(camera, pixel, np.tile(jitter, (camera.width
+                                                                 * camera.height, 1)))
     floor = origin - (origin[:, 1] / direction[:, 1])[:, None] * direction
     d2 = np.sum((floor - [0, 1, 0]) ** 2, axis=1)
     h = 1.0

@@ -28,6 +28,7 @@ no closed-form image.
 
 import numpy as np
 
+from ..render import eye_rays
 from ..support.sampling import dot, normalize
 from ..scene import AreaLight
 
@@ -208,7 +209,7 @@ def plane_image(scene, width, height, quadrature=PIXEL_QUADRATURE):
     offsets = (np.arange(quadrature) + 0.5) / quadrature
     jitter = np.stack(np.meshgrid(offsets, offsets, indexing="ij"), axis=-1).reshape(-1, 2)
     jitter = np.tile(jitter, (width * height, 1))
-    origin, direction = camera.generate_rays(pixel, jitter)
+    origin, direction = eye_rays(camera, pixel, jitter)
     # Where each ray meets the floor's plane
     along = dot(direction, np.broadcast_to(plane_normal, direction.shape))
     if np.any(along >= 0):

@@ -67,6 +67,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..render import eye_rays
 from ..support.image import check_finite
 from ..support.sampling import dot, take
 from ..support.parallel import PassContext, open_workers, worker_count
@@ -150,7 +151,7 @@ def trace_paths(scene, tracer, camera, pixel, materials, samples, *, rng,
     """
     n = len(pixel)
     radiance = np.zeros((n, 3))
-    origin, direction = camera.generate_rays(pixel, samples[:, 0:2])
+    origin, direction = eye_rays(camera, pixel, samples[:, 0:2])
     path = np.arange(n)                        # the sample each live path belongs to
     throughput = np.ones((n, 3))               # beta, the path's weight
     after_specular = np.ones(n, dtype=bool)    # the camera counts as specular

@@ -43,6 +43,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..gather import DEFAULT_NORMAL_COS
+from ..render import eye_rays
 from ..support.sampling import dot, orthonormal_basis, take
 from ..support.trace import offset_origin
 from .eye_paths import add_direct_light, bounce_directions, choose_bounces
@@ -105,7 +106,7 @@ def trace_visible_points(scene, tracer, camera, pixel, materials, *, rng, shadow
     direct = np.zeros((n, 3))
     if jitter is None:
         jitter = rng.random((n, 2))
-    origin, direction = camera.generate_rays(pixel, jitter)
+    origin, direction = eye_rays(camera, pixel, jitter)
     path = np.arange(n)
     throughput = np.ones((n, 3))
     found = []                                 # VisiblePoints of each depth
