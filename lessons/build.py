@@ -86,7 +86,7 @@ def main(argv=None):
                         help="do not write; exit 1 if a notebook differs from its source")
     arguments = parser.parse_args(argv)
     stale = []
-    for source_path in sorted(SOURCES.glob("[0-9][0-9]_*.py")):
+    for source_path in sorted(SOURCES.glob("[0-9][0-9]*_*.py")):      # 06a_eye_rays too
         text = nbformat.writes(make_notebook(source_path)) + "\n"
         target = notebook_path(source_path)
         if arguments.check:

@@ -58,8 +58,8 @@ STEPS = {
     "1A": ("photonmap/emit.py", "01_emit"),
     "1B": ("photonmap/scatter.py", "02_scatter"),
     "1C": ("photonmap/store.py", "03_store"),
-    "2A": ("photonmap/render.py", "06_render"),
-    "2B": ("photonmap/specular.py", "06_render"),
+    "2A": ("photonmap/render.py", "06a_eye_rays"),
+    "2B": ("photonmap/specular.py", "06b_specular"),
     "2C": ("photonmap/gather.py", "04_gather"),
     "2D": ("photonmap/caustics.py", "05_caustics"),
 }

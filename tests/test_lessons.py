@@ -21,7 +21,7 @@ import pytest
 from nbclient import NotebookClient
 
 LESSONS = Path(__file__).resolve().parent.parent / "lessons"
-NOTEBOOKS = sorted(LESSONS.glob("[0-9][0-9]_*.ipynb"))
+NOTEBOOKS = sorted(LESSONS.glob("[0-9][0-9]*_*.ipynb"))      # 06a_eye_rays too
 SECONDS_EACH = 60.0          # "well under a minute" at the default photon counts
 SECONDS_ALL = 240.0          # all notebooks together, 2 cores
 CELL_TIMEOUT = 300           # seconds a cell may take before nbclient gives up
@@ -46,7 +46,7 @@ def figures(notebook):
 def test_there_are_lessons():
     names = [path.stem for path in NOTEBOOKS]
     for expected in ("01_emit", "02_scatter", "03_store", "04_gather", "05_caustics",
-                     "06_render", "07_error_vs_time"):
+                     "06_render", "06a_eye_rays", "06b_specular", "07_error_vs_time"):
         assert expected in names
 
 
