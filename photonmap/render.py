@@ -150,6 +150,7 @@ def render(scene, settings=None, *, progress=False, workers=None):
 
 # The camera's eye rays (2A): its frame, its film, the pixel samples, the rays through them
 
+# Assignment 2A.1
 def camera_frame(camera):
     """The camera frame (forward, right, up), unit vectors, each (3,).
 
@@ -165,6 +166,7 @@ def camera_frame(camera):
     return forward, right, true_up
 
 
+# Assignment 2A.2
 def film_half_size(camera):
     """tan(fov_x / 2), tan(fov_y / 2): the film's half width and height at distance 1.
 
@@ -178,6 +180,7 @@ def film_half_size(camera):
     return half_small, half_small / aspect
 
 
+# Assignment 2A.3
 def pixel_samples(camera, pixel, jitter):
     """Points on the film inside their pixels: ``(column + u1, row + u2)`` [pixels].
 
@@ -196,6 +199,7 @@ def pixel_samples(camera, pixel, jitter):
     return np.stack([column + jitter[:, 0], row + jitter[:, 1]], axis=1)
 
 
+# Assignment 2A.4
 def eye_rays(camera, pixel, jitter):
     """Rays from the eye through the film points of pixel samples (the pinhole camera).
 
@@ -225,6 +229,7 @@ def eye_rays(camera, pixel, jitter):
     return origin, normalize(direction)
 
 
+# Assignment 2A.5
 def emitted_radiance(scene, hits, direction):
     """The radiance L_e (n, 3) each ray sees of an emitter it hits, on the side it emits to.
 

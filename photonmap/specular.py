@@ -67,11 +67,13 @@ SPLIT_DEPTH = 3             # specular bounces at which an eye ray follows both 
 # Optics of smooth surfaces: pure functions of (n, 3) arrays, no randomness
 
 
+# Assignment 2B.1
 def reflect(direction, normal):
     """Mirror reflection of (n, 3) directions about (n, 3) unit normals."""
     return direction - 2.0 * dot(direction, normal)[:, None] * normal
 
 
+# Assignment 2B.3
 def fresnel_dielectric(cos_incident, eta):
     """Unpolarised Fresnel reflectance F of a smooth dielectric.
 
@@ -98,6 +100,7 @@ def fresnel_dielectric(cos_incident, eta):
     return np.where(total, 1.0, 0.5 * (r_s * r_s + r_p * r_p))
 
 
+# Assignment 2B.2
 def refract(direction, normal, eta):
     """Snell refraction of (n, 3) directions through a surface with unit normals (n, 3).
 
@@ -197,6 +200,7 @@ def dielectric_interface(direction, shading_normal, geometric_normal, ior):
 
 # The eye ray's side: radiance weights of the two branches
 
+# Assignment 2B.4
 def specular_branches(direction, shading_normal, geometric_normal, specular, transmission,
                       ior):
     """The two rays an eye ray becomes at a smooth surface, with their radiance weights.
@@ -232,6 +236,7 @@ def specular_branches(direction, shading_normal, geometric_normal, specular, tra
     return reflected, reflected_weight, refracted, refracted_weight, eta
 
 
+# Assignment 2B.5
 def choose_branch(reflected_weight, refracted_weight, eta, u):
     """Which branch of :func:`specular_branches` a ray goes on along, where it follows one.
 
@@ -263,6 +268,7 @@ def choose_branch(reflected_weight, refracted_weight, eta, u):
 # Following the branches of eye rays
 
 
+# Assignment 2B.6
 def split_rays(scene, tracer, hits, direction, weight, *, rng):
     """The reflected and the refracted ray of each hit on a mirror or glass.
 
@@ -308,6 +314,7 @@ def one_branch_rays(scene, tracer, hits, direction, weight, *, rng):
             shiny[keep])
 
 
+# Assignment 2B.7
 def choose_one_branch(scene, hits, direction, weight, *, rng):
     """The branch each hit on a mirror or glass goes on along, and its weight.
 

@@ -27,7 +27,8 @@ import pytest
 
 from photonmap.checks.runner import FileProblem, Submission
 
-STEPS = ("emit", "scatter", "store", "gather", "caustics", "direct", "specular", "sampling")
+STEPS = ("emit", "scatter", "store", "render", "specular", "gather", "caustics", "direct",
+         "sampling")
 MODULES = {step: f"photonmap.{step}" for step in STEPS}     # where each step's reference is
 MODULES.update(sampling="photonmap.support.sampling")
 DATA = Path(__file__).parent / "data"

@@ -44,7 +44,8 @@ from photonmap.__main__ import main
 
 ROOT = Path(__file__).resolve().parent.parent
 LESSONS = {"emit": "01_emit", "scatter": "02_scatter", "store": "03_store",
-           "gather": "04_gather", "caustics": "05_caustics", "direct": "06_render"}
+           "render": "06a_eye_rays", "specular": "06b_specular", "gather": "04_gather",
+           "caustics": "05_caustics", "direct": "06_render"}
 
 
 def reference_source(step):
@@ -348,6 +349,28 @@ MISTAKES = {
     "1C.1": ("take(power, cached), take(facing[0], cached)",
              "take(power, cached), take(facing[1], cached)"),
     "1C.2": ("distance_upper_bound=max_radius", "distance_upper_bound=np.inf"),
+    "2A.1": ("right = np.cross(forward, camera.up)", "right = np.cross(camera.up, forward)"),
+    "2A.2": ("half_small = np.tan(np.radians(camera.fov) / 2.0)",
+             "half_small = np.tan(np.radians(camera.fov))"),
+    "2A.3": ("return np.stack([column + jitter[:, 0], row + jitter[:, 1]], axis=1)",
+             "return np.stack([column + jitter[:, 0] - 0.5, row + jitter[:, 1] - 0.5], axis=1)"),
+    "2A.4": ("y_ndc = 1.0 - 2.0 * film[:, 1] / camera.height",
+             "y_ndc = 2.0 * film[:, 1] / camera.height - 1.0"),
+    "2A.5": ("entering = dot(direction, hits.geometric_normal) < 0.0",
+             "entering = dot(direction, hits.geometric_normal) != 0.0"),
+    "2B.1": ("return direction - 2.0 * dot(direction, normal)[:, None] * normal",
+             "return direction + 2.0 * dot(direction, normal)[:, None] * normal"),
+    "2B.2": ("eta = np.broadcast_to(np.asarray(eta, dtype=np.float64), (len(direction),))",
+             "eta = 1.0 / np.broadcast_to(np.asarray(eta, dtype=np.float64), (len(direction),))"),
+    "2B.3": ("return np.where(total, 1.0, 0.5 * (r_s * r_s + r_p * r_p))",
+             "return np.where(total, 1.0, r_s * r_s)"),
+    "2B.4": ("refracted_weight = transmission * ((1.0 - fresnel) * radiance_scale(eta))[:, None]",
+             "refracted_weight = transmission * (1.0 - fresnel)[:, None]"),
+    "2B.5": ("total = p_reflected + refracted_weight.max(axis=1) * eta ** 2",
+             "total = p_reflected + refracted_weight.max(axis=1)"),
+    "2B.6": ("new_weight = np.concatenate([weight * w_r, weight * w_t])",
+             "new_weight = np.concatenate([w_r, w_t])"),
+    "2B.7": ("                  / probability[:, None])", "                  )"),
     "2C.1": ("return (1.0 - distance / (CONE_K * radius)) / (1.0 - 2.0 / (3.0 * CONE_K))",
              "return 1.0 - distance / (CONE_K * radius)"),
     "2C.2": ("counts = found & (agree >= normal_cos)", "counts = found"),

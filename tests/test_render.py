@@ -6,6 +6,11 @@
 - The Cornell box against Mitsuba 3's path tracer (tests/data/cornell-256.npy, 8192 spp,
   box pixel filter). At 64x64 the reference is the mean of its 4x4 pixel blocks, which is
   exactly what a 64x64 jittered render estimates.
+
+Step 2A's functions, one at a time: the checks of photonmap/checks/render.py (the
+camera's frame, its film, the pixel samples, the eye rays and what they see of an
+emitter), each on the one function it grades, through the submission fixture
+(``--impl render=FILE``), as ``python -m photonmap check render FILE`` runs them.
 """
 
 import sys
@@ -14,12 +19,19 @@ import numpy as np
 import pytest
 
 from photonmap import RenderSettings, load_scene, render
+from photonmap.checks.grading import check_id, checks_of
 from photonmap.support.image import relative_mse
 from photonmap.scene import scene_from_dict
 
 from conftest import DATA
 
 pytestmark = pytest.mark.step_2A     # the lecture's step 2A (pytest -m step_2A)
+
+
+@pytest.mark.parametrize("check", checks_of("render"), ids=check_id)
+def test_each_function_alone(check, submission):
+    """``python -m photonmap check render FILE`` runs the same checks on the same hybrids."""
+    submission("render").run(check)
 
 
 def closed_sphere(reflectance=0.5, intensity=np.pi):

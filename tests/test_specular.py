@@ -18,8 +18,14 @@ Rendering pass (``render``), closed forms at normal incidence (F = 0.04, n = 1.5
 
 Eye rays through glass (``specular``): through two glass balls in a mirror box at
 max_depth 10 an eye ray makes at most 8 rays at once and 71 in all (splitting at every
-bounce breaks the first bound), and following one branch keeps each branch's expected
-weight.
+bounce breaks the first bound).
+
+Step 2B's functions, one at a time: the checks of photonmap/checks/specular.py (the
+mirror direction, Snell's law, Fresnel's closed forms, the branch weights, the choice of
+a branch), each on the one function it grades, through the submission fixture
+(``--impl specular=FILE``), as ``python -m photonmap check specular FILE`` runs them; and
+two properties of the written plumbing around them: glass is entered or left as the
+geometric normal says, and a mirror direction stays above a smooth surface.
 """
 
 import sys
@@ -28,7 +34,9 @@ import numpy as np
 import pytest
 from scipy import stats
 
+import photonmap.specular as specular       # the plumbing handed out written: the reference's
 from photonmap.__main__ import main
+from photonmap.checks.grading import check_id, checks_of
 from photonmap.emit import Photons
 from photonmap.support.image import relative_mse
 from photonmap.render import COMPONENTS, RenderSettings, render
@@ -43,6 +51,50 @@ F_NORMAL = 0.04                  # ((1.5 - 1) / (1.5 + 1))^2
 @pytest.fixture
 def scatter(impl):
     return impl("scatter")
+
+
+
+
+@pytest.mark.step_2B
+@pytest.mark.parametrize("check", checks_of("specular"), ids=check_id)
+def test_each_function_alone(check, submission):
+    """``python -m photonmap check specular FILE`` runs the same checks on the same hybrids."""
+    submission("specular").run(check)
+
+
+def incoming(theta_degrees):
+    """Unit directions arriving at the plane z = 0 from above at angles theta to -z."""
+    theta = np.radians(np.atleast_1d(theta_degrees))
+    return np.stack([np.sin(theta), np.zeros_like(theta), -np.cos(theta)], axis=1)
+
+
+UP = np.array([[0.0, 0.0, 1.0]])
+
+
+@pytest.mark.step_2B
+def test_enter_or_leave_is_decided_by_the_geometric_normal():
+    # A shading normal tilted 5 degrees off the geometric one must not change whether
+    # the ray enters (eta = ior) or leaves (eta = 1 / ior).
+    tilt = np.radians(5)
+    shading = np.array([[np.sin(tilt), 0.0, np.cos(tilt)]])
+    down = incoming(30.0)
+    _, _, _, eta_down = specular.dielectric_interface(down, shading, UP, np.array([1.5]))
+    _, _, _, eta_up = specular.dielectric_interface(-down, shading, UP, np.array([1.5]))
+    assert eta_down[0] == 1.5 and eta_up[0] == pytest.approx(1 / 1.5, abs=1e-15)
+
+
+@pytest.mark.step_2B
+def test_mirror_direction_stays_above_a_smooth_surface():
+    # A grazing ray against a shading normal tilted towards it would reflect below the
+    # geometric surface; the mirror direction keeps it above.
+    tilt = np.radians(10)
+    shading = np.array([[-np.sin(tilt), 0.0, np.cos(tilt)]])
+    reflected = specular.mirror_direction(incoming(88.0), shading, UP)
+    assert reflected[0, 2] > 0
+    assert np.linalg.norm(reflected[0]) == pytest.approx(1.0, abs=1e-12)
+    # and where nothing is grazing it is the plain mirror about the shading normal
+    straight = specular.mirror_direction(incoming(30.0), UP, UP)
+    assert np.allclose(straight, specular.reflect(incoming(30.0), UP), atol=1e-15)
 
 
 def catcher_scene(glass_shape):
@@ -251,40 +303,6 @@ def test_final_gathering_matches_mitsuba_on_the_cornell_box():
 
 # Eye rays through glass: a bound on the rays they make, and the one-branch choice unbiased
 
-@pytest.mark.step_2B
-def test_one_branch_picks_by_flux_so_rays_leaving_dense_glass_keep_their_weight():
-    # 100,000 eye rays inside a ball of n = 4 meet its surface near normal incidence
-    # (F = 0.36). The reflected branch is taken with probability F, the branches' shares
-    # of the flux (rho_t F against rho_t (1 - F)), within a binomial bound, and each ray
-    # then carries exactly w_r / F = 1 or w_t / (1 - F) = 1/eta^2 = 16: no weight grows
-    # from bounce to bounce. Choosing by the radiance weights (F against 16 (1 - F)) made
-    # the reflection ten times rarer and ten times heavier at every internal bounce.
-    from photonmap.specular import one_branch_rays
-    from photonmap.specular import specular_branches
-
-    scene = glass_balls_in_a_mirror_box({"transmission": 1.0, "ior": 4.0})
-    tracer = RayTracer(scene, workers=1)
-    n = 100_000
-    origin = np.tile([0.0, 0.0, 1.0], (n, 1))               # the front ball's centre
-    direction = np.tile([0.0, 0.0, 1.0], (n, 1))
-    hits = tracer.intersect(origin, direction)
-    assert np.all(scene.is_specular[hits.material])
-    material = hits.material
-    reflected, w_r, refracted, w_t, eta = specular_branches(
-        direction, hits.shading_normal, hits.geometric_normal, scene.specular[material],
-        scene.transmission[material], scene.ior[material])
-    fresnel = w_r[0, 0]
-    assert np.allclose(eta, 0.25) and 0.3 < fresnel < 0.4
-    _, new_direction, new_weight, parent = one_branch_rays(
-        scene, tracer, hits, direction, np.ones((n, 3)), rng=np.random.default_rng(5))
-    took_reflected = np.all(np.isclose(new_direction, reflected[parent]), axis=1)
-    assert np.all(took_reflected | np.all(np.isclose(new_direction, refracted[parent]),
-                                          axis=1))
-    assert abs(took_reflected.sum() - n * fresnel) < binomial_bound(n, fresnel)
-    assert np.allclose(new_weight[took_reflected], 1.0, rtol=1e-12)
-    assert np.allclose(new_weight[~took_reflected], 16.0, rtol=1e-12)
-
-
 def glass_balls_in_a_mirror_box(ball):
     """Two balls in a row, of the material table ``ball``, inside a mirror cube (rho_s 0.95)
     with the camera: every branch of an eye ray stays in the box and meets glass again."""
@@ -342,35 +360,3 @@ def test_eye_rays_through_two_glass_balls_stay_within_the_bound(monkeypatch):
     assert peak_splitting > 2**SPLIT_DEPTH
 
 
-@pytest.mark.step_2B
-def test_one_branch_keeps_the_expected_weight_of_each_branch():
-    # 200,000 copies of one eye ray hitting a half-silvered ball at 30 degrees: the mean
-    # weight carried by the rays that took each branch is that branch's w (unbiased),
-    # within 4 standard errors of the sample; each branch is taken in proportion to its w.
-    from photonmap.specular import one_branch_rays
-    from photonmap.specular import specular_branches
-
-    scene = glass_balls_in_a_mirror_box(
-        {"specular": 0.5, "transmission": 0.5, "ior": 1.0001})   # half mirror, half glass
-    tracer = RayTracer(scene, workers=1)
-    n = 200_000
-    angle = np.radians(30.0)
-    origin = np.tile([0.8 * np.sin(angle), 0.0, 2.5], (n, 1))
-    direction = np.tile([0.0, 0.0, -1.0], (n, 1))
-    hits = tracer.intersect(origin, direction)
-    assert np.all(scene.is_specular[hits.material])
-    weight = np.ones((n, 3))
-    _, new_direction, new_weight, parent = one_branch_rays(
-        scene, tracer, hits, direction, weight, rng=np.random.default_rng(3))
-    material = hits.material[:1]
-    reflected, w_r, refracted, w_t, _ = specular_branches(
-        direction[:1], hits.shading_normal[:1], hits.geometric_normal[:1],
-        scene.specular[material], scene.transmission[material], scene.ior[material])
-    took_reflected = np.all(np.isclose(new_direction, reflected), axis=1)
-    took_refracted = np.all(np.isclose(new_direction, refracted), axis=1)
-    assert np.all(took_reflected | took_refracted)
-    for took, expected in ((took_reflected, w_r[0]), (took_refracted, w_t[0])):
-        carried = np.zeros((n, 3))
-        carried[parent[took]] = new_weight[took]
-        mean, error = carried.mean(axis=0), carried.std(axis=0) / np.sqrt(n)
-        assert np.all(np.abs(mean - expected) <= 4 * error + 1e-12), (mean, expected)

@@ -3,9 +3,9 @@ own: ``python -m photonmap assignment STEP --out my_STEP.py``, one function copi
 the reference, ``python -m photonmap check STEP my_STEP.py``: that function passes and
 the others are not written yet; with all of them written, all pass; with one made wrong
 (the survivor's power without its division by P, the radiance estimate without its 1/pi,
-...), the check names that function and the property that failed, and the instructor's
-``pytest tests/test_STEP.py --impl STEP=my_STEP.py`` fails that function's checks and
-no other's.
+a pixel sample outside its pixel, Snell's law inverted, ...), the check names that
+function and the property that failed, and the instructor's ``pytest tests/test_STEP.py
+--impl STEP=my_STEP.py`` fails that function's checks and no other's.
 
 The default run walks through step 2C; ``-m slow`` walks through every step.
 tests/test_install.py checks the same commands from a plain install, with the repository
@@ -37,6 +37,12 @@ WRONG = {
                 "survivor power Phi rho / P"),
     "store": ("1C.2", "distance_upper_bound=max_radius", "distance_upper_bound=np.inf",
               "within max_radius"),
+    "render": ("2A.3", "return np.stack([column + jitter[:, 0], row + jitter[:, 1]], axis=1)",
+               "return np.stack([column + jitter[:, 0] - 0.5, row + jitter[:, 1] - 0.5], "
+               "axis=1)", "samples lie outside their pixel"),
+    "specular": ("2B.2", "eta = np.broadcast_to(np.asarray(eta, dtype=np.float64), "
+                 "(len(direction),))", "eta = 1.0 / np.broadcast_to(np.asarray(eta, "
+                 "dtype=np.float64), (len(direction),))", "Snell's law"),
     "gather": ("2C.3", "return reflectance / np.pi * irradiance",
                "return reflectance * irradiance", "(rho / pi) E"),
     "caustics": ("2D.2", "inside = (dot(direction, axis) >= cos_max) | (number == target)",

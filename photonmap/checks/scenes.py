@@ -13,6 +13,8 @@ from photonmap.emit import Photons, emit_photons
 from photonmap.scene import scene_from_dict
 from photonmap.support.trace import RayTracer
 
+from .grading import expect, expect_shape
+
 MIXED = {"diffuse": 0.3, "specular": 0.2, "transmission": 0.4, "ior": 1.5}
 
 
@@ -220,3 +222,140 @@ def survivors_of_a_mixed_floor(step, n, seed):
     survivors = step.scatter_survivors(scene, tracer, hits, facing, material, flight, outcome,
                                        probabilities, rng=np.random.default_rng(seed))
     return flight, hits, probabilities, outcome, survivors, tracer
+
+
+# Steps 2A and 2B: directions, and scenes with lamps, mirrors and glass
+
+def incoming(theta_degrees):
+    """Unit directions arriving at the plane z = 0 from above at angles theta to -z."""
+    theta = np.radians(np.atleast_1d(np.asarray(theta_degrees, dtype=np.float64)))
+    return np.stack([np.sin(theta), np.zeros_like(theta), -np.cos(theta)], axis=1)
+
+
+def random_incidence(n, seed):
+    """``n`` unit directions and unit normals in random orientations, with d . n < 0."""
+    rng = np.random.default_rng(seed)
+    normal = rng.normal(size=(n, 3))
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    direction = rng.normal(size=(n, 3))
+    direction /= np.linalg.norm(direction, axis=1, keepdims=True)
+    direction *= np.where(np.einsum("ij,ij->i", direction, normal) > 0.0, -1.0, 1.0)[:, None]
+    return direction, normal
+
+
+def lamp_in_a_glass_block(ior):
+    """A glass cube (half size 1, index ``ior``) with an emitter (L_e = 2, half size 0.5)
+    in its middle, facing +z, towards a camera outside."""
+    return scene_from_dict({
+        "camera": {"position": [0, 0, 5], "look_at": [0, 0, 0], "fov": 2, "width": 4,
+                   "height": 4},
+        "materials": {"lamp": {"emission": 2.0},
+                      "glass": {"transmission": 1.0, "ior": float(ior)}},
+        "shapes": [{"type": "rectangle", "material": "lamp", "scale": 0.5},
+                   {"type": "cube", "material": "glass"}]})
+
+
+def lamp_and_wall():
+    """A lamp (L_e = (1, 2, 3), emitting towards +z, half size 0.5) at z = 0 and a grey
+    wall at z = -1."""
+    return scene_from_dict({
+        "camera": {"position": [0, 0, 3], "look_at": [0, 0, 0], "fov": 30, "width": 4,
+                   "height": 4},
+        "materials": {"lamp": {"emission": [1.0, 2.0, 3.0]}, "wall": {"diffuse": 0.5}},
+        "shapes": [{"type": "rectangle", "material": "lamp", "scale": 0.5},
+                   {"type": "rectangle", "material": "wall", "translate": [0, 0, -1],
+                    "scale": 3}]})
+
+
+def shiny_balls():
+    """Four balls of radius 0.4 before a diffuse wall at z = -2: a mirror at (-0.5, 0, 0),
+    glass (n = 1.5) at (0.5, 0, 0), half mirror half glass (n = 1.0001) at (0, 1.2, 0) and
+    dense glass (n = 4) at (0, -1.2, 0)."""
+    def ball(material, center):
+        return {"type": "sphere", "material": material, "center": center, "radius": 0.4,
+                "subdivisions": 3}
+    return scene_from_dict({
+        "camera": {"position": [0, 0, 4], "look_at": [0, 0, 0], "fov": 40, "width": 8,
+                   "height": 8},
+        "materials": {"mirror": {"specular": 1.0}, "glass": {"transmission": 1.0, "ior": 1.5},
+                      "half": {"specular": 0.5, "transmission": 0.5, "ior": 1.0001},
+                      "dense": {"transmission": 1.0, "ior": 4.0}, "wall": {"diffuse": 0.5}},
+        "shapes": [ball("mirror", [-0.5, 0, 0]), ball("glass", [0.5, 0, 0]),
+                   ball("half", [0, 1.2, 0]), ball("dense", [0, -1.2, 0]),
+                   {"type": "rectangle", "material": "wall", "translate": [0, 0, -2],
+                    "scale": 4}],
+        "lights": [{"type": "point", "position": [0, 0, 3], "intensity": 1.0}]})
+
+
+# Step 2B: what a specular step returns, its shapes checked
+
+def refracted(step, direction, normal, eta):
+    result = step.refract(direction, normal, np.asarray(eta, dtype=np.float64))
+    expect(isinstance(result, tuple) and len(result) == 2,
+           "refract returns (refracted, total_internal)")
+    expect_shape(result[0], (len(direction), 3), "refracted directions")
+    expect_shape(result[1], (len(direction),), "total internal reflection flags")
+    return np.asarray(result[0], dtype=np.float64), np.asarray(result[1], dtype=bool)
+
+
+def reflectance(step, cos_incident, eta):
+    cos_incident = np.asarray(cos_incident, dtype=np.float64)
+    value = step.fresnel_dielectric(cos_incident, np.asarray(eta, dtype=np.float64))
+    expect_shape(value, cos_incident.shape, "Fresnel reflectances")
+    return np.asarray(value, dtype=np.float64)
+
+
+def choice(step, w_r, w_t, eta, u):
+    result = step.choose_branch(w_r, w_t, eta, u)
+    expect(isinstance(result, tuple) and len(result) == 2, "choose_branch returns "
+           "(reflected, probability)")
+    expect_shape(result[0], (len(u),), "the reflected flags")
+    expect_shape(result[1], (len(u),), "the probabilities")
+    return np.asarray(result[0], dtype=bool), np.asarray(result[1], dtype=np.float64)
+
+
+def branches_of(step, direction, normal, specular, transmission, ior, geometric=None):
+    n = len(direction)
+    result = step.specular_branches(direction, normal, normal if geometric is None
+                                    else geometric, specular, transmission, ior)
+    expect(isinstance(result, tuple) and len(result) == 5, "specular_branches returns "
+           "(reflected, reflected_weight, refracted, refracted_weight, eta)")
+    for value, shape, what in zip(result, [(n, 3)] * 4 + [(n,)], ("reflected",
+                                  "reflected_weight", "refracted", "refracted_weight", "eta")):
+        expect_shape(value, shape, what)
+    return tuple(np.asarray(value, dtype=np.float64) for value in result)
+
+
+def rays_on(tracer, start, n, spread, seed):
+    """``n`` rays per start point (x, y, z) of ``start``, along -z, within ``spread`` of it."""
+    origin = np.repeat(np.asarray(start, dtype=np.float64), n, axis=0)
+    origin[:, 0:2] += np.random.default_rng(seed).uniform(-spread, spread, (len(origin), 2))
+    direction = np.tile([0.0, 0.0, -1.0], (len(origin), 1))
+    return direction, tracer.intersect(origin, direction)
+
+
+def branches_at(step, scene, hits, direction):
+    material = hits.material
+    return branches_of(step, direction, hits.shading_normal, scene.specular[material],
+                       scene.transmission[material], scene.ior[material], hits.geometric_normal)
+
+
+def split(step, scene, tracer, hits, direction, weight, seed):
+    result = step.split_rays(scene, tracer, hits, direction, weight,
+                             rng=np.random.default_rng(seed))
+    expect(isinstance(result, tuple) and len(result) == 4, "split_rays returns (origin, "
+           "direction, weight, parent)")
+    for value, what in zip(result, ("origin", "direction", "weight")):
+        expect_shape(value, (len(result[3]), 3), f"the new rays' {what}")
+    return tuple(np.asarray(value) for value in result)
+
+
+def one_branch(step, scene, hits, direction, weight, seed):
+    result = step.choose_one_branch(scene, hits, direction, weight,
+                                    rng=np.random.default_rng(seed))
+    expect(isinstance(result, tuple) and len(result) == 4, "choose_one_branch returns "
+           "(shiny, hits, new_direction, new_weight)")
+    shiny = np.asarray(result[0])
+    expect_shape(result[2], (len(shiny), 3), "the new directions")
+    expect_shape(result[3], (len(shiny), 3), "the new weights")
+    return shiny, np.asarray(result[2]), np.asarray(result[3])

@@ -45,9 +45,9 @@ import textwrap
 from pathlib import Path
 
 PACKAGE = "photonmap"
-STEPS = ("emit", "scatter", "store", "gather", "caustics", "direct")
-TAGS = {"emit": "1A", "scatter": "1B", "store": "1C", "gather": "2C", "caustics": "2D",
-        "direct": "L6"}
+STEPS = ("emit", "scatter", "store", "render", "specular", "gather", "caustics", "direct")
+TAGS = {"emit": "1A", "scatter": "1B", "store": "1C", "render": "2A", "specular": "2B",
+        "gather": "2C", "caustics": "2D", "direct": "L6"}
 MARK = re.compile(r"^\s*# Assignment ((?:\d[A-D]|L\d+)\.\d+)\s*$")
 LEAST_MARKS = 2
 MOST_MARKS = 8
