@@ -62,7 +62,7 @@ def store(impl):
 
 
 @pytest.fixture
-def optics(impl):
+def specular(impl):
     return impl("specular")
 
 
@@ -392,29 +392,29 @@ def test_lossless_glass_is_invisible_in_a_white_furnace(tmp_path, ior):
 
 
 @pytest.mark.parametrize("ior", IORS)
-def test_fresnel_at_normal_incidence_and_reciprocity(optics, ior):
+def test_fresnel_at_normal_incidence_and_reciprocity(specular, ior):
     """F(0) = ((eta - 1) / (eta + 1))^2; F is the same seen from either side of the
     interface (F(theta_i, eta) = F(theta_t, 1/eta)), to 1e-8: near grazing
     cos_t = sqrt(1 - sin^2) carries a rounding of ~1e-16 / cos^2 (1e-4 relative at
     cos = 1e-6, where F itself is 1e-11 at eta = 1); Snell's law holds to 1e-12."""
     eta = np.full(200, ior)
-    assert np.allclose(optics.fresnel_dielectric(np.ones(1), ior),
+    assert np.allclose(specular.fresnel_dielectric(np.ones(1), ior),
                        ((ior - 1) / (ior + 1)) ** 2, rtol=1e-12, atol=1e-300)
     cos_i = np.linspace(1e-6, 1.0, 200)
     sin_i = np.sqrt(1 - cos_i**2)
     direction = np.stack([sin_i, np.zeros(200), -cos_i], axis=1)
     normal = np.tile([0.0, 0.0, 1.0], (200, 1))
-    refracted, total = optics.refract(direction, normal, eta)
+    refracted, total = specular.refract(direction, normal, eta)
     assert not np.any(total)                     # entering a denser (or equal) medium
     assert np.allclose(np.linalg.norm(refracted, axis=1), 1.0, atol=1e-12)
     assert np.allclose(np.hypot(refracted[:, 0], refracted[:, 1]) * ior, sin_i, atol=1e-12)
     cos_t = -refracted[:, 2]
-    assert np.allclose(optics.fresnel_dielectric(cos_i, eta),
-                       optics.fresnel_dielectric(cos_t, 1.0 / eta), atol=1e-8)
+    assert np.allclose(specular.fresnel_dielectric(cos_i, eta),
+                       specular.fresnel_dielectric(cos_t, 1.0 / eta), atol=1e-8)
 
 
 @pytest.mark.parametrize("ior", [1.0001, 1.33, 2.5, 4.0])
-def test_total_internal_reflection_at_and_past_the_critical_angle(optics, ior):
+def test_total_internal_reflection_at_and_past_the_critical_angle(specular, ior):
     """Leaving glass (eta = 1/ior) at sin(theta) = 1/ior: exactly at the critical angle,
     and 1e-9 and 1e-3 rad past it, F = 1 and the direction is the mirror one, unit
     length; 1e-6 rad before it, F < 1 and the refracted ray is nearly tangent."""
@@ -423,8 +423,8 @@ def test_total_internal_reflection_at_and_past_the_critical_angle(optics, ior):
     direction = np.stack([np.sin(angles), np.zeros(4), -np.cos(angles)], axis=1)
     normal = np.tile([0.0, 0.0, 1.0], (4, 1))
     eta = np.full(4, 1.0 / ior)
-    fresnel = optics.fresnel_dielectric(np.cos(angles), eta)
-    refracted, total = optics.refract(direction, normal, eta)
+    fresnel = specular.fresnel_dielectric(np.cos(angles), eta)
+    refracted, total = specular.refract(direction, normal, eta)
     assert np.all(np.isfinite(fresnel)) and np.all(np.isfinite(refracted))
     assert np.allclose(np.linalg.norm(refracted, axis=1), 1.0, atol=1e-12)
     mirror = direction * [1, 1, -1]
@@ -437,7 +437,7 @@ def test_total_internal_reflection_at_and_past_the_critical_angle(optics, ior):
 
 
 @pytest.mark.parametrize("ior", IORS)
-def test_grazing_incidence(optics, ior):
+def test_grazing_incidence(specular, ior):
     """cos(theta) = 0 exactly, 1e-300, 1e-12 and 1e-6, from either side. Every F is
     finite and in [0, 1], every direction finite and unit length. F(0) = 1. Entering
     (eta > 1) F tends to 1 as F ~ 1 - 2 cos (1 + eta^2) / sqrt(eta^2 - 1) (the first
@@ -448,7 +448,7 @@ def test_grazing_incidence(optics, ior):
     direction, along the surface)."""
     cos_i = np.array([0.0, 1e-300, 1e-12, 1e-6])
     for eta in (ior, 1.0 / ior):
-        fresnel = optics.fresnel_dielectric(cos_i, np.full(4, eta))
+        fresnel = specular.fresnel_dielectric(cos_i, np.full(4, eta))
         assert np.all(np.isfinite(fresnel)) and np.all((fresnel >= 0) & (fresnel <= 1))
         assert fresnel[0] == 1.0
         if eta > 1.0:
@@ -460,7 +460,7 @@ def test_grazing_incidence(optics, ior):
             assert fresnel[3] < 1e-9 and np.all(fresnel[1:3] == 1.0)
         sin_i = np.sqrt(1 - cos_i**2)
         direction = np.stack([sin_i, np.zeros(4), -cos_i], axis=1)
-        refracted, _ = optics.refract(direction, np.tile([0.0, 0, 1], (4, 1)),
+        refracted, _ = specular.refract(direction, np.tile([0.0, 0, 1], (4, 1)),
                                       np.full(4, eta))
         assert np.all(np.isfinite(refracted))
         assert np.allclose(np.linalg.norm(refracted, axis=1), 1.0, atol=1e-12)

@@ -59,10 +59,10 @@ tracer = RayTracer(scene, workers=2)
 # %%
 camera = scene.camera
 forward, right, up = step.camera_frame(camera)
-print(f"eye e   = {camera.position}")
-print(f"forward = {forward}")
-print(f"right   = {right}")
-print(f"up      = {up}")
+print(f"eye e   = {camera.position}")                 # (below, + 0.0 prints -0.0 as 0.0)
+print(f"forward = {forward + 0.0}")
+print(f"right   = {right + 0.0}")
+print(f"up      = {up + 0.0}")
 print(f"f . r = {forward @ right:.1e}, f . u = {forward @ up:.1e}, r . u = {right @ up:.1e}")
 
 # %% [markdown]

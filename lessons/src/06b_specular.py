@@ -92,6 +92,8 @@ axes[0].plot([], [], "k", lw=2, label="refracted")
 axes[0].legend(loc="lower left", fontsize=8)
 plt.tight_layout()
 plt.show()
+print(f"the critical angle of glass, asin(1 / 1.5) = {np.degrees(np.arcsin(1 / 1.5)):.2f} "
+      "degrees")
 
 # %% [markdown]
 # ## 2. How much glass reflects: Fresnel
@@ -120,9 +122,9 @@ for eta, colour, name, offset in ((1.5, "tab:blue", "into glass, eta = 1.5", (8,
     ax.annotate(f"Brewster {np.degrees(brewster):.1f}°: F = {at_brewster:.4f}",
                 (np.degrees(brewster), at_brewster), offset, textcoords="offset points",
                 color=colour, fontsize=8)
-ax.axvline(np.degrees(np.arcsin(1 / 1.5)), color="tab:red", ls=":", lw=0.8)
-ax.text(np.degrees(np.arcsin(1 / 1.5)) + 1, 0.6, "critical angle 41.8°", color="tab:red",
-        fontsize=8)
+critical = np.degrees(np.arcsin(1 / 1.5))
+ax.axvline(critical, color="tab:red", ls=":", lw=0.8)
+ax.text(critical + 1, 0.6, f"critical angle {critical:.1f}°", color="tab:red", fontsize=8)
 ax.set(xlabel="angle of incidence [degrees]", ylabel="Fresnel reflectance F", ylim=(0, 1.02),
        title="glass, n = 1.5")
 ax.legend(loc="upper left")
@@ -204,7 +206,7 @@ for depth in range(7):
     on_glass = hits.hit & (scene.transmission[hits.material].max(axis=1) > 0)
     segments += [(o, e, w[0] / start, depth, inside) for o, e, w, inside in
                  zip(origin, end, weight, on_glass)]
-    leaving += [(depth, w[0] / start, "the room" if hit else "out of the open front")
+    leaving += [(depth, w[0] / start, "the room" if hit else "the open front, and away")
                 for w, hit in zip(weight[~on_glass], hits.hit[~on_glass])]
     if not np.any(on_glass):
         break
@@ -223,7 +225,7 @@ for start_point, end, w, depth, inside in segments:
         tip = a + np.clip(0.45 / np.linalg.norm(b - a), 0, 1) * (b - a)
         ax.annotate(f"{w:.4f}", tip, fontsize=9, color=plt.cm.plasma(depth / 7))
 for depth in sorted({segment[3] for segment in segments}):
-    ax.plot([], [], color=plt.cm.plasma(depth / 7), label=f"after {depth} bounces on the ball")
+    ax.plot([], [], color=plt.cm.plasma(depth / 7), label=f"after {depth} hits on the ball")
 ax.set(xlim=(-0.9, 0.9), ylim=(-0.9, 0.9), aspect="equal",
        xlabel="along the line from the eye to the ball's centre [m]",
        ylabel="across it, in the plane of the branches [m]",
@@ -235,7 +237,7 @@ reached = np.array([w for _, w, _ in leaving])
 print(f"{len(segments)} branches, {len(leaving)} of which leave the ball, carrying "
       f"{reached.sum():.4f} of the eye ray's weight in all:")
 for depth, w, where in leaving:
-    print(f"  after {depth} bounces on the ball, to {where}: weight {w:.5f}")
+    print(f"  leaving at its hit {depth} on the ball, to {where}: weight {w:.5f}")
 
 # %% [markdown]
 # Clear glass absorbs nothing, so the weights of the rays that leave the ball add up to 1
@@ -276,6 +278,7 @@ for depth in range(7):
         scene, tracer, hits.select(keep), direction[keep], weight[keep], rng=rng)
     ray = ray[keep][parent]
 split_room = sum(w for _, w, where in leaving if where == "the room")
+print(f"the renderer splits at the first SPLIT_DEPTH = {step.SPLIT_DEPTH} bounces")
 standard_error = brought.std() / np.sqrt(n)
 print(f"split tree:      {split_room:.4f} of the weight reaches the room")
 print(f"one branch each: {brought.mean():.4f} +- {standard_error:.4f} (one standard error); "

@@ -167,7 +167,7 @@ enter.legend()
 leave.legend(fontsize=8)
 plt.tight_layout()
 plt.show()
-normal_incidence = optics.fresnel_dielectric(np.ones(3), np.array([1.0, 1.33, 4.0]))
+normal_incidence = specular.fresnel_dielectric(np.ones(3), np.array([1.0, 1.33, 4.0]))
 print("F at normal incidence: " + ", ".join(
     f"n = {n}: {f:.1%}" for n, f in zip((1.0, 1.33, 4.0), normal_incidence)))
 
