@@ -212,5 +212,5 @@ plt.show()
 #    light under the glass sphere go, and which term would have to carry it?
 #
 # **See also:** `photonmap/render.py`, `photonmap/finalgather.py`,
-# `python -m photonmap render cornell-spheres --components`; next lesson:
-# `07_error_vs_time.ipynb`.
+# `python -m photonmap render cornell-spheres --components`; next lessons: steps 2A and 2B
+# on their own, `06a_eye_rays.ipynb` and `06b_specular.ipynb`, then `07_error_vs_time.ipynb`.
