@@ -28,6 +28,7 @@ import importlib
 
 import matplotlib.pyplot as plt
 import numpy as np
+from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
 from photonmap import load_scene
 
@@ -192,11 +193,10 @@ for name, colour in colours.items():
     chosen = kind == name
     if not np.any(chosen):
         continue
-    segments = np.stack([origin[chosen], end[chosen]], axis=1)            # (m, 2, 3)
-    x, y, z = plots.plot_coordinates(segments)
-    x, y, z = (a.reshape(-1, 2) for a in (x, y, z))
-    for k in range(len(x)):
-        ax.plot(x[k], y[k], z[k], color=colour, lw=0.5, alpha=0.6)
+    x, y, z = plots.plot_coordinates(np.stack([origin[chosen], end[chosen]], axis=1))
+    segments = np.stack([x, y, z], axis=1).reshape(-1, 2, 3)              # (m, 2, 3)
+    ax.add_collection3d(Line3DCollection(segments, colors=colour, linewidths=0.5,
+                                         alpha=0.6))
     plots.scatter_points(ax, end[chosen], colour, size=8, label=f"{name}: {chosen.sum()}")
 ax.legend(loc="upper left", fontsize=8)
 plots.set_equal_box(ax, np.array([-1.0, -1.0, -1.0]), np.array([1.0, 1.0, 4.0]))
