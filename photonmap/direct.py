@@ -15,7 +15,10 @@ For each light, one shadow ray per point x:
     point light (intensity I at y):
         L_direct(x) = f_r I cos(theta_x) / |x - y|^2 * V(x, y)
 
-with f_r = rho_d / pi and V the shadow ray's visibility.
+with f_r = rho_d / pi and V the shadow ray's visibility. At a point with a glossy lobe
+(``glossy``, :mod:`photonmap.glossy_passes`), f_r gains rho_g f_GGX(w, w_o) times the power
+heuristic's weight of the light sample against a sample of the lobe, whose own weight
+the eye ray's lobe sample takes where it meets the light.
 
 One rule for which points a light reaches, shared by the renderer and the path tracer
 (:mod:`photonmap.measure.reference`): both normals are turned to the side the eye ray
@@ -32,34 +35,36 @@ lesson's number rather than a slide's step.
 import numpy as np
 
 from .emit import intensity_towards, sample_points_on_light
+from .glossy import light_sample_pdf
+from .scene import AreaLight
 from .support.sampling import channel_max, dot, take
 from .support.trace import offset_origin
 
 
 # Assignment L6.1
-def light_sample_irradiance(light, position, normal, geometric, *, rng):
-    """The irradiance one sampled point of ``light`` sends to each point x, unoccluded.
+def light_sample_irradiance(light, target, light_normal, pdf_area, position, normal,
+                            geometric):
+    """The irradiance a point y sampled on ``light`` sends to each point x, unoccluded.
 
-    ``E = I(y, -w) / p_A(y) * cos(theta_x) / |x - y|^2`` with y sampled on the light
-    (:func:`emit.sample_points_on_light`) and w the unit direction from x to y: for an
-    area light ``I(y, -w) / p_A(y) = L_e cos(theta_y) A``, the solid-angle conversion
-    ``dw = cos(theta_y) dA / |x - y|^2``. Zero where the light lies below the surface
-    as it is (``n_g . w <= 0``) or as it is shaded (``n_s . w <= 0``).
+    ``E = I(y, -w) / p_A(y) * cos(theta_x) / |x - y|^2`` with w the unit direction from x
+    to y: for an area light ``I(y, -w) / p_A(y) = L_e cos(theta_y) / p_A``, the
+    solid-angle conversion ``dw = cos(theta_y) dA / |x - y|^2``. Zero where the light lies
+    below the surface as it is (``n_g . w <= 0``) or as it is shaded (``n_s . w <= 0``).
 
     Parameters
     ----------
     light : AreaLight or PointLight
+    target, light_normal : (n, 3) float64, the points y sampled on the light
+        (:func:`emit.sample_points_on_light`) [m] and its unit normals there
+    pdf_area : (n,) float64, their density per area p_A(y) [1/m^2] (unused for a point)
     position : (n, 3) float64, the points x [m]
     normal, geometric : (n, 3) float64, unit shading and geometric normals at x, on the
         side the light is wanted from
-    rng : numpy.random.Generator
 
     Returns
     -------
-    target : (n, 3) float64, the points y sampled on the light [m]
-    irradiance : (n, 3) float64 [W/m^2]
+    (n, 3) float64, the irradiance E [W/m^2]
     """
-    target, light_normal, pdf_area = sample_points_on_light(light, len(position), rng=rng)
     to_light = target - position                                  # (n, 3)
     distance2 = np.maximum(dot(to_light, to_light), np.finfo(np.float64).tiny)
     w = to_light / np.sqrt(distance2)[:, None]
@@ -69,11 +74,11 @@ def light_sample_irradiance(light, position, normal, geometric, *, rng):
     irradiance = intensity * (cos_x / distance2)[:, None]
     # The light must be above the surface as it is, not only as it is shaded
     irradiance[dot(geometric, w) <= 0.0] = 0.0
-    return target, irradiance
+    return irradiance
 
 
 # Assignment L6.2
-def direct_light(scene, tracer, position, normal, geometric, rho_d, *, rng):
+def direct_light(scene, tracer, position, normal, geometric, rho_d, *, rng, glossy=None):
     """Direct light reflected by diffuse points: one shadow ray per light per point.
 
     Parameters
@@ -85,6 +90,9 @@ def direct_light(scene, tracer, position, normal, geometric, rho_d, *, rng):
     geometric : (n, 3) float64, unit geometric normals on the same side
     rho_d : (n, 3) float64, diffuse reflectance
     rng : numpy.random.Generator
+    glossy : glossy_passes.GlossyLobe or None, the points' glossy part: its light is
+        added, each sample weighted for multiple importance sampling against a lobe
+        sample (beyond the lecture: :mod:`photonmap.glossy`)
 
     Returns
     -------
@@ -94,13 +102,32 @@ def direct_light(scene, tracer, position, normal, geometric, rho_d, *, rng):
     """
     radiance = np.zeros((len(position), 3))
     for light in scene.lights:
-        target, irradiance = light_sample_irradiance(light, position, normal, geometric,
-                                                     rng=rng)
+        target, light_normal, pdf_area = sample_points_on_light(light, len(position), rng=rng)
+        irradiance = light_sample_irradiance(light, target, light_normal, pdf_area, position,
+                                             normal, geometric)
         lit = np.flatnonzero(channel_max(irradiance) > 0)
         if len(lit) == 0:
             continue
-        w = take(target, lit) - take(position, lit)
-        origin = offset_origin(take(position, lit), take(geometric, lit), w, tracer.epsilon)
+        to_light = take(target, lit) - take(position, lit)
+        origin = offset_origin(take(position, lit), take(geometric, lit), to_light,
+                               tracer.epsilon)
         visible = lit[~tracer.occluded(origin, take(target, lit))]
-        radiance[visible] += take(rho_d, visible) / np.pi * take(irradiance, visible)
+        f_r = take(rho_d, visible) / np.pi
+        if glossy is not None:          # and rho_g f_GGX, weighted against lobe samples
+            f_r += glossy_brdf(glossy, light, visible, target, light_normal, pdf_area,
+                               position, normal)
+        radiance[visible] += f_r * take(irradiance, visible)
     return radiance
+
+
+def glossy_brdf(glossy, light, visible, target, light_normal, pdf_area, position, normal):
+    """rho_g f_GGX of the lobes at the points ``visible`` towards their light samples,
+    weighted against a lobe sample (:mod:`photonmap.glossy_passes`): (v, 3)."""
+    to_light = target - position
+    distance2 = np.maximum(dot(to_light, to_light), np.finfo(np.float64).tiny)
+    w = to_light / np.sqrt(distance2)[:, None]
+    light_pdf = None
+    if isinstance(light, AreaLight):
+        light_pdf = light_sample_pdf(pdf_area, distance2, w, light_normal)
+    return glossy.light_sample_brdf(visible, take(w, visible), take(normal, visible),
+                                    light_pdf)

@@ -41,7 +41,9 @@ once; this code sends ``spp`` samples through each pixel, each at a random place
 it, and averages them; an eye ray that meets an emitter shows its radiance; the direct
 part of the diffuse light comes from shadow rays (:mod:`photonmap.direct`), not from the
 map; and each contribution is kept in one of the components (emitted, direct, specular,
-caustics, indirect) that add up to the image.
+caustics, indirect) that add up to the image. A glossy surface (MTL ``Ks`` with ``Ns``)
+sends each eye ray on along one sample of its lobe, and its direct light comes from the
+shadow rays and the lobe samples together (:mod:`photonmap.glossy_passes`).
 """
 
 from dataclasses import dataclass
@@ -49,6 +51,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .diffuse import COMPONENTS, Components, ShadingPoints, shade_diffuse
+from .glossy_passes import GlossyEyeRays
 from .passes import build_maps, stored_lines
 from .plan import make_plan
 from .settings import RenderSettings
@@ -311,6 +314,7 @@ def follow_eye_rays(context, origin, direction, pixel, lookup, components, timer
     tracer = context.tracer
     max_depth = context.settings.max_depth
     weight = np.ones((len(pixel), 3))          # the eye ray's throughput
+    glossy = GlossyEyeRays.of(context, len(pixel))   # beyond the lecture: glossy_passes.py
     for depth in range(max_depth + 1):
         with timer("eye rays" if depth == 0 else "specular rays"):
             hits = tracer.intersect(origin, direction)
@@ -322,29 +326,32 @@ def follow_eye_rays(context, origin, direction, pixel, lookup, components, timer
         weight = take(weight, index)
         pixel = pixel[index]
         lookup = lookup[index]
+        glossy = glossy.select(index)
         through_specular = depth > 0
 
         # Emitters show their radiance, on the side they emit to
         emitted = emitted_radiance(scene, hits, direction)
+        emitted *= glossy.emission_weight(hits, direction)
         components.add("emitted", through_specular, pixel, weight * emitted)
 
         # The diffuse part: direct light, caustics and indirect light
-        diffuse = np.flatnonzero(np.take(scene.is_diffuse, hits.material))
+        diffuse = np.flatnonzero(glossy.shaded(hits.material))
         if len(diffuse):
             shaded = hits.select(diffuse)
             shading, geometric = shaded.facing(take(direction, diffuse))   # to the eye
             rho_d = take(scene.diffuse, shaded.material)
             points = ShadingPoints(shaded, shading, geometric, rho_d,
                                    take(weight, diffuse), pixel[diffuse], lookup[diffuse],
-                                   through_specular)
+                                   through_specular, glossy.lobes(shaded, diffuse, direction))
             shade_diffuse(context, points, components, timer, rng=rng)
 
-        # Mirrors and glass: the ray tracer, recursively (2B)
-        if depth == max_depth or not context.plan.specular:
+        # Mirrors and glass: the ray tracer, recursively (2B); and glossy lobes
+        if depth == max_depth or not (context.plan.specular or context.plan.glossy):
             break
         follow = split_rays if depth < SPLIT_DEPTH else one_branch_rays
-        origin, direction, weight, parent = follow(scene, tracer, hits, direction, weight,
-                                                   rng=rng)
+        rays = follow(scene, tracer, hits, direction, weight, rng=rng)
+        origin, direction, weight, parent, glossy = glossy.with_lobe_rays(
+            tracer, rays, hits, direction, weight, rng=rng)
         pixel = pixel[parent]
         lookup = lookup[parent]
         if len(origin) == 0:

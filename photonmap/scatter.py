@@ -7,10 +7,10 @@ compute probabilities p_d, p_s and p_t where (p_d + p_s + p_t) ≤ 1."* Then: *"
 random value p ∈ [0,1]. Where p falls in the probability map of the surface determines
 whether the photon is reflected, refracted or absorbed."* (The scan is garbled there:
 "Where p falls in the probability map" is the transcription's reconstruction, as
-lessons/LECTURE.md says.) The lecture's p is a uniform random number, called xi here.
-The photons are traced by the renderer's own ray tracer. At each hit, with
-Jensen's probabilities for RGB power (Realistic Image Synthesis Using Photon Mapping,
-eq. 5.9-5.11; the maximum is over the three channels) and a uniform xi in [0, 1),
+lessons/LECTURE.md says.) The lecture's p is a uniform random number, xi here. The
+photons are traced by the renderer's own ray tracer. At each hit, with Jensen's
+probabilities for RGB power (Realistic Image Synthesis Using Photon Mapping, eq.
+5.9-5.11; the maximum is over the three channels) and a uniform xi in [0, 1),
 
     P_x = max(rho_x * Phi) / max(Phi) for x = d, s, t;  diffuse if xi < P_d, specular
     if xi < P_d + P_s, refracted if xi < P_d + P_s + P_t, absorbed otherwise,
@@ -19,84 +19,52 @@ and a survivor carries ``Phi * rho_x / P_x``, so that the expected power leaving
 surface is exactly ``rho * Phi``: Russian roulette keeps the estimate unbiased while the
 number of photons, not their power, goes down.
 
-At every hit on a surface with a diffuse part, before the roulette, the photon is
-recorded with the power that arrived (:func:`store.cache_photons`, 1C, says what is
-cached), the number of bounces before it (0: from the light) and its path type:
-``DIRECT`` (L D), ``CAUSTIC`` (L S+ D, every bounce specular) or ``INDIRECT``; the caustic
-map (2D) keeps aimed ``CAUSTIC`` ones. The records are kept, and put in photon order, by
-:class:`PassLog`, which counts the outcomes too: bookkeeping, handed out written.
+At every hit on a surface with a diffuse part, before the roulette, the photon is cached
+with the power that arrived (:func:`store.cache_photons`, 1C), the bounces before it (0:
+from the light) and its path type: ``DIRECT`` (L D), ``CAUSTIC`` (L S+ D, every bounce
+specular) or ``INDIRECT``. :class:`scatter_log.PassLog` keeps the records in photon order
+and counts the outcomes: bookkeeping, handed out written.
 
 Smooth normals: a diffuse bounce is cosine-weighted about the *shading* normal, turned
 back above the facet where it would go through it (:func:`support.sampling.diffuse_bounce`),
-and the photon carries ``Phi rho_d / P_d`` without the adjoint factor
-``|w_o.n_s| |w_i.n_g| / (|w_o.n_g| |w_i.n_s|)`` of Veach's thesis (1997, section 5.3). Power
-is then conserved exactly (a closed smooth-normal room stores ``Phi / (1 - rho)``,
-``photonmap/checks/scatter.py``); the density differs from the exact adjoint's by terms of the
-order of the angle between n_s and n_g. A bounce cap ends the paths still alive after
+and carries ``Phi rho_d / P_d`` without the adjoint factor ``|w_o.n_s| |w_i.n_g| /
+(|w_o.n_g| |w_i.n_s|)`` of Veach's thesis (1997, section 5.3): power is conserved exactly
+(a closed smooth-normal room stores ``Phi / (1 - rho)``, ``photonmap/checks/scatter.py``),
+and the density differs from the exact adjoint's by terms of the order of the angle
+between n_s and n_g. A bounce cap ends the paths still alive after
 ``max_bounces`` hits and reports the power they carried (:attr:`ScatterStats.cut_power`).
 Random numbers, per bounce: one per photon (roulette), two per diffuse survivor, one per
-refracted one, from the generator passed in (a chunk's, :mod:`passes`).
+refracted one, two per glossy one, from the generator passed in (a chunk's, :mod:`passes`).
 
 Beyond the lecture: the slides' three outcomes are four here, "reflected" being diffuse
-(P_d) or specular (P_s); the probabilities are Jensen's, for RGB power; and a survivor's
-power is scaled by rho / P, which the slides leave out. The bounce cap is this code's.
+(P_d) or specular (P_s), and five on a glossy lobe (MTL ``Ks`` with ``Ns``: P_g after
+P_d, P_s and P_t, :mod:`photonmap.glossy_passes`); the probabilities are Jensen's, for RGB
+power; a survivor's power is scaled by rho / P, which the slides leave out; and the
+bounce cap is this code's.
 """
 
 from dataclasses import dataclass
 
 import numpy as np
 
+from .glossy_passes import photon_glossy_bounce, roulette_with_glossy
+from .scatter_log import (ABSORBED, DIFFUSE, ESCAPED, GLOSSY, REFRACTED, SPECULAR, PassLog,
+                          ScatterStats, Survivors, group_survivors)
 from .specular import dielectric_interface, mirror_direction
 from .store import PhotonRecords, cache_photons
 from .support.sampling import channel_max, diffuse_bounce, take
 from .support.trace import offset_origin
 
-DIRECT = 0  # path types of a stored photon
-CAUSTIC = 1
-INDIRECT = 2
+DIRECT, CAUSTIC, INDIRECT = range(3)        # path types of a stored photon
 PATH_NAMES = {DIRECT: "direct (L D)", CAUSTIC: "caustic (L S+ D)",
               INDIRECT: "indirect (L ..D D)"}
-DIFFUSE, SPECULAR, REFRACTED, ABSORBED, ESCAPED = range(5)   # what happens at a hit
 DEFAULT_MAX_BOUNCES = 256
-
-
-@dataclass(frozen=True)
-class ScatterStats:
-    """Where the photons' power went.
-
-    Attributes
-    ----------
-    emitted, stored : int, photons emitted and records stored
-    emitted_power : (3,) float64 [W]
-    diffuse, specular, refracted, absorbed : int, outcomes of Russian roulette
-    first_specular : int, photons reflected or refracted at their first hit (the start of
-        every L S+ D path)
-    escaped, cut : int, photons that left the scene, and that the bounce cap ended
-    escaped_power, cut_power : (3,) float64 [W], the power they took away
-    max_bounces : int, the bounce cap
-    """
-
-    emitted: int
-    emitted_power: np.ndarray
-    stored: int
-    diffuse: int
-    specular: int
-    refracted: int
-    absorbed: int
-    first_specular: int
-    escaped: int
-    escaped_power: np.ndarray
-    cut: int
-    cut_power: np.ndarray
-    max_bounces: int
-
-    @staticmethod
-    def total(parts, max_bounces):
-        """The stats of several passes (chunks) together."""
-        names = [f for f in ScatterStats.__dataclass_fields__ if f != "max_bounces"]
-        zero = {f: (np.zeros(3) if f.endswith("power") else 0) for f in names}
-        return ScatterStats(**{f: sum((getattr(p, f) for p in parts), zero[f])
-                               for f in names}, max_bounces=max_bounces)
+# What happens at a hit, where the power went, and the pass's records in photon order:
+# bookkeeping in photonmap/scatter_log.py, named here too
+__all__ = ["DIFFUSE", "SPECULAR", "REFRACTED", "GLOSSY", "ABSORBED", "ESCAPED", "DIRECT",
+           "CAUSTIC", "INDIRECT", "PassLog", "PhotonRecords", "ScatterStats", "Survivors",
+           "group_survivors", "roulette_probabilities", "roulette", "survivor_power",
+           "Flight", "trace_photons", "scatter_survivors", "dielectric_bounce"]
 
 
 # Russian roulette: diffuse, specular, refracted or absorbed
@@ -133,13 +101,16 @@ def roulette_probabilities(power, diffuse, specular, transmission):
 
 
 # Assignment 1B.2
-def roulette(p_d, p_s, p_t, xi):
+def roulette(p_d, p_s, p_t, xi, p_g=0.0):
     """The outcome of each hit (n,) uint8 for uniform xi (n,): DIFFUSE where xi < p_d,
-    SPECULAR where xi < p_d + p_s, REFRACTED where xi < p_d + p_s + p_t, else ABSORBED."""
+    SPECULAR where xi < p_d + p_s, REFRACTED where xi < p_d + p_s + p_t, GLOSSY where
+    xi < p_d + p_s + p_t + p_g (beyond the lecture: photonmap/glossy_passes.py), else
+    ABSORBED."""
     p_ds = p_d + p_s
     outcome = (xi >= p_d).astype(np.uint8)
     outcome += xi >= p_ds
     outcome += xi >= p_ds + p_t
+    outcome += xi >= p_ds + p_t + p_g
     return outcome
 
 
@@ -164,6 +135,13 @@ class Flight:
     def __len__(self):
         return len(self.photon)
 
+    def select(self, keep):
+        """The photons where ``keep`` (n,) bool is true."""
+        rows = np.flatnonzero(keep)
+        return Flight(take(self.origin, rows), take(self.direction, rows),
+                      take(self.power, rows), np.take(self.path, rows),
+                      np.take(self.photon, rows))
+
 
 # Assignment 1B.6
 def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCES):
@@ -185,6 +163,7 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
     # rho_d, rho_s, rho_t of each material; a part no material has is left out (P = 0)
     parts = [table if np.any(table > 0.0) else None
              for table in (scene.diffuse, scene.specular, scene.transmission)]
+    glossy = scene.glossy if scene.has_glossy else None     # rho_g (beyond the lecture)
     flight = Flight(photons.position, photons.direction, photons.power,
                     np.full(len(photons), DIRECT, dtype=np.uint8),
                     np.arange(len(photons), dtype=np.int64))
@@ -204,101 +183,17 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
         # Russian roulette: absorbed, reflected or refracted (or escaped: no hit)
         reflectances = [None if table is None else take(table, material) for table in parts]
         probabilities = roulette_probabilities(flight.power, *reflectances)
-        outcome = roulette(*probabilities, rng.random(len(flight)))
+        if glossy is None:
+            probabilities += (np.zeros(len(flight)),)
+        else:                                   # P_g after P_d, P_s and P_t
+            probabilities = roulette_with_glossy(*probabilities, flight.power,
+                                                 take(glossy, material))
+        outcome = roulette(*probabilities[:3], rng.random(len(flight)), probabilities[3])
         outcome[~hits.hit] = ESCAPED
         log.count(outcome, flight.power, bounce)
         flight = scatter_survivors(scene, tracer, hits, facing, material, flight, outcome,
                                    probabilities, rng=rng)
     return log.records(), log.stats(photons, flight, max_bounces)
-
-
-class PassLog:
-    """What a photon pass keeps as it goes: bookkeeping, handed out written.
-
-    Each bounce's cached records are kept with their photons' numbers and put in order
-    once, at the end: each photon's records together, in the order it made them. The
-    outcomes of the roulette are counted, with the power that escaped.
-    """
-
-    def __init__(self):
-        self.parts = []            # PhotonRecords cached at each bounce
-        self.photons = []          # (s,) int64, their photons' rows in the emitted photons
-        self.tally = np.zeros(5, dtype=np.int64)     # photons per outcome: DIFFUSE ... ESCAPED
-        self.escaped_power = np.zeros(3)
-        self.first_specular = 0
-
-    def add(self, records, photon):
-        """One bounce's cached ``records``, of the photons ``photon`` (s,) int64."""
-        self.parts.append(records)
-        self.photons.append(photon)
-
-    def count(self, outcome, power, bounce):
-        """One bounce's ``outcome`` (n,) (ESCAPED where nothing was hit) of photons of
-        ``power`` (n, 3)."""
-        counts = np.bincount(outcome, minlength=5)
-        self.tally += counts
-        self.escaped_power += take(power, np.flatnonzero(outcome == ESCAPED)).sum(axis=0)
-        if bounce == 0:
-            self.first_specular = int(counts[SPECULAR] + counts[REFRACTED])
-
-    def records(self):
-        """PhotonRecords of the cached photons, sorted by photon, then by bounce."""
-        if not self.parts:
-            return PhotonRecords.concatenate([])
-        order = np.argsort(np.concatenate(self.photons), kind="stable")
-        return PhotonRecords.concatenate(self.parts, order)
-
-    def stats(self, photons, flight, max_bounces):
-        """The pass's ScatterStats: ``photons`` emitted, ``flight`` those the cap ended."""
-        return ScatterStats(
-            emitted=len(photons), emitted_power=photons.power.sum(axis=0),
-            stored=sum(len(part) for part in self.parts),
-            diffuse=int(self.tally[DIFFUSE]), specular=int(self.tally[SPECULAR]),
-            refracted=int(self.tally[REFRACTED]), absorbed=int(self.tally[ABSORBED]),
-            first_specular=self.first_specular, escaped=int(self.tally[ESCAPED]),
-            escaped_power=self.escaped_power, cut=len(flight),
-            cut_power=flight.power.sum(axis=0), max_bounces=max_bounces)
-
-
-@dataclass(frozen=True)
-class Survivors:
-    """The photons the roulette kept, grouped by outcome (:func:`group_survivors`).
-
-    Attributes
-    ----------
-    order : (m,) int64, their rows in the bounce's arrays: the diffuse ones, then the
-        specular, then the refracted
-    lobes : dict, {DIFFUSE: slice, SPECULAR: slice, REFRACTED: slice} of ``order``
-    material : (m,) int64, the material each one hit
-    probability : (m,) float64, P_x of its outcome
-    reflectance : (m, 3) float64, rho_x of its outcome
-    """
-
-    order: np.ndarray
-    lobes: dict
-    material: np.ndarray
-    probability: np.ndarray
-    reflectance: np.ndarray
-
-
-def group_survivors(scene, material, outcome, probabilities):
-    """The survivors of one bounce's roulette, grouped by outcome, with the P_x and rho_x
-    of each one's outcome: bookkeeping, handed out written.
-
-    ``material`` (n,) int64 and ``outcome`` (n,) are the bounce's, ``probabilities`` its
-    (p_d, p_s, p_t), (n,) each. Returns :class:`Survivors`.
-    """
-    counts = np.bincount(outcome, minlength=5)
-    order = np.argsort(outcome, kind="stable")[:counts[:ABSORBED].sum()]
-    d = counts[DIFFUSE]
-    s = d + counts[SPECULAR]
-    lobes = {DIFFUSE: slice(0, d), SPECULAR: slice(d, s), REFRACTED: slice(s, len(order))}
-    tables = {DIFFUSE: scene.diffuse, SPECULAR: scene.specular, REFRACTED: scene.transmission}
-    material = np.take(material, order)
-    probability = np.concatenate([np.take(probabilities[lobe], order[lobes[lobe]])
-                                  for lobe in lobes])
-    reflectance = np.concatenate([take(tables[lobe], material[lobes[lobe]]) for lobe in lobes])
-    return Survivors(order, lobes, material, probability, reflectance)
 
 
 # Assignment 1B.5
@@ -311,7 +206,8 @@ def scatter_survivors(scene, tracer, hits, facing, material, flight, outcome, pr
     the specular and the refracted ones are each one slice of the arrays. A diffuse
     bounce leaves about the ``facing`` normals (shading, geometric: turned to the side the
     photon came from); a mirror or a dielectric turns the hit's own normals. Random
-    numbers: two per diffuse survivor, then one per refracted one.
+    numbers: two per diffuse survivor, then one per refracted one, then two per glossy
+    one.
     """
     survivors = group_survivors(scene, material, outcome, probabilities)
     order = survivors.order
@@ -341,14 +237,25 @@ def scatter_survivors(scene, tracer, hits, facing, material, flight, outcome, pr
             leaving[k] = dielectric_bounce(arriving, shading, geometric, ior,
                                            rng.random(len(arriving)))
         origin[k] = offset_origin(origin[k], geometric, leaving[k], tracer.epsilon)
-    # The path type of the photons that go on: a diffuse bounce makes it INDIRECT
+    k = survivors.lobes[GLOSSY]
+    if k.stop > k.start:        # beyond the lecture: a sample of the lobe, f cos / pdf
+        leaving[k], origin[k], lobe_weight = photon_glossy_bounce(
+            scene, tracer, origin[k], take(flight.direction, order[k]),
+            take(facing[0], order[k]), take(facing[1], order[k]), survivors.material[k],
+            rng=rng)
+        survivors.reflectance[k] *= lobe_weight[:, None]
+    # The path type of the photons that go on: a diffuse bounce makes it INDIRECT (a
+    # glossy one counts as specular: glossy_passes.py says why)
     path = np.take(flight.path, order)
     d = survivors.lobes[DIFFUSE].stop
     path[:d] = INDIRECT
     path[d:] = np.where(path[d:] == INDIRECT, INDIRECT, CAUSTIC)
     power = survivor_power(take(flight.power, order), survivors.reflectance,
                            survivors.probability)
-    return Flight(origin, leaving, power, path, np.take(flight.photon, order))
+    flight = Flight(origin, leaving, power, path, np.take(flight.photon, order))
+    if k.stop == k.start:
+        return flight
+    return flight.select(channel_max(power) > 0.0)
 
 
 # Assignment 1B.4

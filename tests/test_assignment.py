@@ -384,8 +384,7 @@ MISTAKES = {
              "direction, pdf_area) / n"),
     "2D.4": ("filter=CAUSTIC_FILTER", 'filter="box"'),
     "L6.1": ("cos_x = np.maximum(dot(normal, w), 0.0)", "cos_x = np.ones(len(w))"),
-    "L6.2": ("radiance[visible] += take(rho_d, visible) / np.pi * take(irradiance, visible)",
-             "radiance[lit] += take(rho_d, lit) / np.pi * take(irradiance, lit)"),
+    "L6.2": ("visible = lit[~tracer.occluded(origin, take(target, lit))]", "visible = lit"),
 }
 
 

@@ -26,9 +26,10 @@ LAYERS = [
                                 "photonmap.checks*"]),
     ("render", ["photonmap", "photonmap.render", "photonmap.plan", "photonmap.settings",
                 "photonmap.passes", "photonmap.diffuse"]),
-    ("the steps", ["photonmap.emit", "photonmap.scatter", "photonmap.store",
-                   "photonmap.gather", "photonmap.caustics", "photonmap.specular",
-                   "photonmap.direct", "photonmap.finalgather"]),
+    ("the steps", ["photonmap.emit", "photonmap.scatter", "photonmap.scatter_log",
+                   "photonmap.store", "photonmap.gather", "photonmap.caustics", "photonmap.specular",
+                   "photonmap.direct", "photonmap.finalgather", "photonmap.glossy",
+                   "photonmap.glossy_passes"]),
     ("reading scenes", ["photonmap.scene*"]),
     ("support", ["photonmap.support*"]),
 ]

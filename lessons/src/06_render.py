@@ -191,10 +191,11 @@ plt.show()
 #    writes `photonmap/direct.py` with the bodies of its two functions taken out, marked
 #    `# Assignment L6.N` (L6: this lesson). Write them in this order:
 #
-#    - L6.1 `light_sample_irradiance`: a point $y$ sampled on the light by area, and the
-#      irradiance it sends to $x$, by the solid-angle conversion
+#    - L6.1 `light_sample_irradiance`: the irradiance a point $y$ sampled on the light
+#      sends to $x$, by the solid-angle conversion
 #      $d\omega = \cos\theta_y \, dA / |x - y|^2$;
-#    - L6.2 `direct_light`: one shadow ray per light per point, and the sum
+#    - L6.2 `direct_light`: a point sampled on each light for every $x$, one shadow ray
+#      each, and the sum
 #      $\sum_l (\rho_d / \pi) E_l V$.
 #
 #        python -m photonmap check direct my_direct.py

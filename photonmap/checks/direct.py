@@ -14,16 +14,27 @@ dw = cos(theta_y) dA / |x - y|^2, and the shadow rays' sum.
 
 import numpy as np
 
+from photonmap.emit import sample_points_on_light
 from photonmap.scene import scene_from_dict
 from photonmap.support.trace import RayTracer
 
-from .grading import expect, expect_close, expect_shape, expect_within_sigma, grades
+from .grading import expect_close, expect_shape, expect_within_sigma, grades
 
 
 def square_light_corner_form_factor(x, y):
     """The form factor from a point to an x by y rectangle above its corner (in heights)."""
     return (x / np.sqrt(1 + x * x) * np.arctan(y / np.sqrt(1 + x * x))
             + y / np.sqrt(1 + y * y) * np.arctan(x / np.sqrt(1 + y * y))) / (2 * np.pi)
+
+
+def irradiance_of_a_light_sample(step, light, position, normal, geometric, seed):
+    """The student's light_sample_irradiance at ``position``, for points drawn on ``light``
+    by the reference's sampler: (the sampled points (n, 3), the irradiance (n, 3))."""
+    rng = np.random.default_rng(seed)
+    target, light_normal, pdf_area = sample_points_on_light(light, len(position), rng=rng)
+    irradiance = step.light_sample_irradiance(light, target, light_normal, pdf_area,
+                                              position, normal, geometric)
+    return target, irradiance
 
 
 def points_on_the_floor(n, spread, seed):
@@ -47,10 +58,8 @@ def check_a_point_light_gives_i_cos_over_d_squared(step):
     })
     light = scene.point_lights[0]
     position, up = points_on_the_floor(50, 1.5, seed=1)
-    target, irradiance = step.light_sample_irradiance(light, position, up, up,
-                                                      rng=np.random.default_rng(2))
+    target, irradiance = irradiance_of_a_light_sample(step, light, position, up, up, seed=2)
     expect_shape(irradiance, (50, 3), "irradiance at 50 points")
-    expect_close(target, light.position, "the sampled points of a point light", atol=0.0)
     distance2 = np.sum((light.position - position) ** 2, axis=1)
     cos_x = 2.0 / np.sqrt(distance2)
     expect_close(irradiance, light.intensity * (cos_x / distance2)[:, None],
@@ -82,8 +91,8 @@ def check_a_light_below_the_surface_sends_nothing(step):
                                  geometric[1:2]),
                                 ("shading normal facing away, facet towards", shading[2:3],
                                  geometric[2:3])]:
-        _, irradiance = step.light_sample_irradiance(light, position[:len(normal)], normal,
-                                                     facet, rng=np.random.default_rng(3))
+        _, irradiance = irradiance_of_a_light_sample(step, light, position[:len(normal)],
+                                                     normal, facet, seed=3)
         expect_close(irradiance, 0.0, f"irradiance at a point {name} from the light")
 
 
@@ -107,11 +116,7 @@ def check_a_square_light_gives_its_form_factor(step):
     n = 200_000
     position = np.zeros((n, 3))
     up = np.tile([0.0, 0.0, 1.0], (n, 1))
-    target, irradiance = step.light_sample_irradiance(light, position, up, up,
-                                                      rng=np.random.default_rng(4))
-    on_light = np.abs(np.asarray(target)[:, 2] - 0.5) < 1e-9
-    expect(on_light.all(), f"points sampled on the light at z = 0.5 m: {np.sum(~on_light)} "
-           f"of {n} lie off it")
+    _, irradiance = irradiance_of_a_light_sample(step, light, position, up, up, seed=4)
     expected = np.pi * 2.0 * 4 * square_light_corner_form_factor(1.0, 1.0)
     sigma = np.asarray(irradiance).std(axis=0, ddof=1) / np.sqrt(n)
     expect_within_sigma(np.asarray(irradiance).mean(axis=0), expected, sigma,

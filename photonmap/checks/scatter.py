@@ -14,6 +14,7 @@ Glass is checked against Snell's law and Fresnel's equations (:func:`scenes.fres
 
 import numpy as np
 
+from photonmap.scatter_log import ABSORBED, DIFFUSE, REFRACTED, SPECULAR
 from photonmap.support.trace import RayTracer
 
 from .grading import (expect, expect_chi_square, expect_close, expect_equal, expect_shape,
@@ -86,14 +87,16 @@ def check_the_outcome_is_where_xi_falls(step):
     xi = np.array([0.0, 0.2999, 0.3, 0.4999, 0.5, 0.8999, 0.9, 0.9999])
     n = len(xi)
     outcome = step.roulette(np.full(n, 0.3), np.full(n, 0.2), np.full(n, 0.4), xi)
-    expected = np.array([0, 0, 1, 1, 2, 2, 3, 3])
+    expected = np.array([DIFFUSE, DIFFUSE, SPECULAR, SPECULAR, REFRACTED, REFRACTED,
+                         ABSORBED, ABSORBED])
     expect_shape(outcome, (n,), "outcomes of 8 hits")
     expect_equal(np.asarray(outcome).astype(np.int64), expected,
-                 "outcomes (0 diffuse, 1 specular, 2 refracted, 3 absorbed) at xi = 0, "
-                 "0.2999, 0.3, 0.4999, 0.5, 0.8999, 0.9, 0.9999")
+                 f"outcomes ({DIFFUSE} diffuse, {SPECULAR} specular, {REFRACTED} refracted, "
+                 f"{ABSORBED} absorbed) at xi = 0, 0.2999, 0.3, 0.4999, 0.5, 0.8999, 0.9, "
+                 "0.9999")
     # where a part has probability 0 it never happens, not even at xi = 0
     outcome = step.roulette(np.zeros(2), np.zeros(2), np.array([0.5, 0.0]), np.zeros(2))
-    expect_equal(np.asarray(outcome).astype(np.int64), [2, 3],
+    expect_equal(np.asarray(outcome).astype(np.int64), [REFRACTED, ABSORBED],
                  "outcomes at xi = 0 with p_d = p_s = 0 and p_t = 0.5, then 0")
 
 
