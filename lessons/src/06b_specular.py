@@ -145,10 +145,11 @@ print(f"at Brewster's angle into glass: r_s^2 / 2 = {r_s**2 / 2:.6f}")
 # $$w_r = \rho_s + \rho_t F, \qquad w_t = \rho_t\, \frac{1 - F}{\eta^2} .$$
 #
 # The $1/\eta^2$ is radiance's. An eye ray carries radiance backwards from the camera,
-# and radiance is flux per area and per solid angle: light that crosses into a denser
-# medium is squeezed into a narrower cone, $d\omega_2 = d\omega_1 / \eta^2$ (from Snell's
-# law), so its radiance grows by $\eta^2$, and an eye ray that looks into glass sees
-# $1/\eta^2$ of the radiance inside. A photon carries flux, which crossing does not
+# and radiance is flux per projected area and per solid angle: light that crosses into a
+# denser medium is squeezed into a narrower cone, $n_1^2 \cos\theta_1\, d\omega_1 =
+# n_2^2 \cos\theta_2\, d\omega_2$ (Snell's law, differentiated), so the radiance of what
+# goes through grows by $\eta^2$, and an eye ray that looks into glass sees $1/\eta^2$ of
+# the radiance inside. A photon carries flux, which crossing does not
 # change: the photon pass (step 1B) takes no such factor. Times $\eta^2$, the refracted
 # weight is the refracted share of the flux, so nothing is made or lost:
 #
