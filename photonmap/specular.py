@@ -28,8 +28,9 @@ A surface with a diffuse part is shaded there *and* followed for its specular pa
 
 Flux and radiance (the asymmetry of refraction): a photon carries flux, which crossing a
 surface does not change, so the photon pass refracts photons with their power as it is
-and applies no factor. Radiance is flux per area per solid angle, and the solid angle
-narrows by ``1/eta^2`` on entering a denser medium, so radiance does change:
+and applies no factor. Radiance is flux per projected area per solid angle, and the
+projected solid angle narrows by ``1/eta^2`` on entering a denser medium
+(``n_i^2 cos_i dw_i = n_t^2 cos_t dw_t``), so radiance does change:
 ``L_t = (eta_t / eta_i)^2 (1 - F) L_i``. An eye ray carries radiance backwards, from the
 side ``t`` to the side ``i``, so the renderer multiplies what it gathers through a refraction
 by ``(1 - F) / eta^2`` with ``eta = n_t / n_i`` of the eye ray's own crossing (see
