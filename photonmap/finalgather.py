@@ -54,7 +54,7 @@ from .glossy_passes import concatenated, gather_glossy_rays, ray_count
 from .scene.texture import apply_textures
 from .specular import choose_one_branch
 from .store import decode_unit
-from .support.optics import facing
+from .support.geometry import facing
 from .support.parallel import PassContext, run_tasks
 from .support.sampling import diffuse_bounce, dot, take
 from .support.texels import TexelGrid

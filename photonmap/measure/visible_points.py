@@ -48,6 +48,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..gather import DEFAULT_NORMAL_COS
+from ..render import eye_rays
 from ..scene.texture import diffuse_reflectance
 from ..support.sampling import dot, orthonormal_basis, take
 from ..support.trace import offset_origin
@@ -111,7 +112,7 @@ def trace_visible_points(scene, tracer, camera, pixel, materials, *, rng, shadow
     direct = np.zeros((n, 3))
     if jitter is None:
         jitter = rng.random((n, 2))
-    origin, direction = camera.generate_rays(pixel, jitter)
+    origin, direction = eye_rays(camera, pixel, jitter)
     path = np.arange(n)
     throughput = np.ones((n, 3))
     found = []                                 # VisiblePoints of each depth
