@@ -7,7 +7,7 @@ where its tolerance comes from. NumPy's divide/invalid/overflow errors raise dur
 test (tests/conftest.py), so "finite" here also means "no NaN or Inf was made on the way";
 the tests of odd photon counts also turn every warning into an error.
 
-The groups, in the order of the README's table "Stiff and extreme cases":
+The groups, in the order of the table "Stiff and extreme cases" in docs/validation.md:
 
 1. high albedo (the furnace, rho = 0.9, 0.99, 0.999);
 2. zero albedo, black scenes, a light facing away;
