@@ -39,7 +39,9 @@ ROOT = Path(__file__).resolve().parent.parent
 IMAGES = ROOT / "docs" / "images"
 DATA = ROOT / "tests" / "data"
 GALLERY = ("cornell-spheres", "caustic-ring", "pepper-shaker")
-TERMS = ("direct", "specular", "caustics", "indirect")      # the components montage
+# The components montage: each term of cornell-spheres and its label
+TERMS = {"direct": "direct", "specular": "mirror and glass", "caustics": "caustics",
+         "indirect": "indirect"}
 OBJ_SCENES = (("CornellBox-Original", "CornellBox-Original-mitsuba.npy"),
               ("cornell_box", "cornell_box-mitsuba.npy"))
 
@@ -114,7 +116,7 @@ def gallery():
         if name == "cornell-spheres":
             terms = [srgb_image(result.components[term]).resize((128, 128), Image.LANCZOS)
                      for term in TERMS]
-            side_by_side(terms, list(TERMS), IMAGES / "cornell-spheres-components.png")
+            side_by_side(terms, list(TERMS.values()), IMAGES / "cornell-spheres-components.png")
             written.append("docs/images/cornell-spheres-components.png")
     return rows, ["wrote " + ", ".join(written)]
 

@@ -14,7 +14,8 @@ Markdown), else in a ``text`` block. Each command runs with this Python (``pytho
 replaced by ``sys.executable``) in a temporary directory in which the repository's
 folders appear under their own names, so that ``benchmarks/...`` and ``docs/images``
 are found and what a command writes by default (``cornell.png``) lands in the
-temporary directory. A command that fails leaves its block as it was.
+temporary directory; the paths of this machine in what it prints are made relative to
+the repository. A command that fails leaves its block as it was.
 
     python docs/update.py                        # every marker on every page
     python docs/update.py docs/performance.md    # the markers of one page
@@ -88,7 +89,9 @@ def run(command, workdir):
     if completed.returncode != 0:
         raise RuntimeError(f"{command}: exit status {completed.returncode}\n"
                            f"{completed.stderr.strip()[-2000:]}")
-    return completed.stdout.rstrip("\n")
+    # paths of this machine (the repository, the temporary directory) as the reader's
+    output = completed.stdout.replace(f"{ROOT}{os.sep}", "").replace(f"{workdir}{os.sep}", "")
+    return output.rstrip("\n")
 
 
 def block(command, output, today):
