@@ -48,7 +48,7 @@ from photonmap import finalgather  # noqa: E402
 from photonmap.gather import DEFAULT_NORMAL_COS, irradiance_estimate  # noqa: E402
 from photonmap.support.image import relative_mse  # noqa: E402
 
-render_module = importlib.import_module("photonmap.render")
+passes_module = importlib.import_module("photonmap.passes")      # pass 1 precomputes
 diffuse_module = importlib.import_module("photonmap.diffuse")
 
 
@@ -113,7 +113,7 @@ class ChristensenPoints:
         return radiance
 
 
-def christensen_precompute(scene, tracer, photon_map, *, k):
+def christensen_precompute(scene, tracer, photon_map, *, k, workers=1):
     return ChristensenPoints(scene, photon_map, k=k, max_radius=0.1 * scene.extent)
 
 
@@ -138,7 +138,7 @@ def replaced(module, **names):
 CHRISTENSEN = dict(precompute_irradiance=christensen_precompute,
                    texel_report=lambda cache: f"Christensen: {len(cache):,} points")
 
-# (label, render settings over the scene's defaults, replacements in photonmap.render,
+# (label, render settings over the scene's defaults, replacements in photonmap.passes,
 #  replacements in photonmap.finalgather)
 CORNELL_RUNS = [
     ("direct look-up, 1M photons", dict(photons=1_000_000, gather_rays=0), {}, {}),
@@ -166,12 +166,12 @@ def cornell(seed):
           "render, and its wall seconds")
     print(f"  {'':<50}{'rel. MSE':>9} {'precompute':>10} {'gather':>7} {'CPU':>6} "
           f"{'wall':>6}  channel means / reference")
-    for label, overrides, in_render, in_finalgather in CORNELL_RUNS:
+    for label, overrides, in_passes, in_finalgather in CORNELL_RUNS:
         settings = RenderSettings.for_scene(scene, seed=seed, workers=1, **overrides)
-        precompute = CpuClock(in_render.get("precompute_irradiance",
+        precompute = CpuClock(in_passes.get("precompute_irradiance",
                                             finalgather.precompute_irradiance))
         gather = CpuClock(finalgather.final_gather)
-        with replaced(render_module, **{**in_render, "precompute_irradiance": precompute}), \
+        with replaced(passes_module, **{**in_passes, "precompute_irradiance": precompute}), \
                 replaced(diffuse_module, final_gather=gather), \
                 replaced(finalgather, **in_finalgather):
             cpu, wall = time.process_time(), time.perf_counter()
