@@ -202,7 +202,7 @@ def test_the_history_check_can_fail():
 @pytest.mark.parametrize("path", DOCUMENTS, ids=relative)
 def test_measured_output_names_its_command_machine_and_date(path):
     text = text_of(path)
-    opened = text.count("<!-- output of:")
+    opened = len(re.findall(r"^<!-- output of:", text, re.M))     # a marker opens a line
     blocks = OUTPUT_MARKER.findall(text)
     assert len(blocks) == opened, f"{relative(path)}: a marker without its <!-- end -->"
     if path.name == "README.md":
