@@ -60,7 +60,7 @@ def main(argv=None):
     with_ = np.array(seconds["with"])               # (pairs, 2): wall, CPU
     without = np.array(seconds["without"])
     ratio = without / with_
-    rows = [f"| pair | with: wall, CPU [s] | without: wall, CPU [s] | without / with: wall, CPU |",
+    rows = ["| pair | with: wall, CPU [s] | without: wall, CPU [s] | without / with: wall, CPU |",
             "| --- | --- | --- | --- |"]
     for number in range(arguments.pairs):
         rows.append(f"| {number + 1} | {with_[number, 0]:.2f}, {with_[number, 1]:.2f} | "

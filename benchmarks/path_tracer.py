@@ -67,7 +67,7 @@ def traced(scene, spp, seed, *, roulette_from=None, replicates=None, independent
 
 def roulette(scene, spp, seed):
     code = reference.ROULETTE_FROM + 1
-    rows = [f"| roulette from hit | relative MSE | CPU seconds | relative MSE x CPU seconds |",
+    rows = ["| roulette from hit | relative MSE | CPU seconds | relative MSE x CPU seconds |",
             "| --- | --- | --- | --- |"]
     for hit in ROULETTE_HITS:
         error, cpu = traced(scene, spp, seed, roulette_from=hit)

@@ -14,7 +14,6 @@ itself, so the site works offline and from any folder:
 It needs the packages of the ``lessons`` extra (``pip install -e '.[lessons]'``).
 """
 
-import base64
 import html
 from pathlib import Path
 
