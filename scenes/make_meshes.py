@@ -3,8 +3,8 @@
     python scenes/make_meshes.py
 
 - ``meshes/caustic-ring.obj``: a metal ring, a thin-walled open cylinder of radius 0.5 m,
-  height 0.35 m and wall 5 mm, a mirror inside and dull metal outside (the coffee cup of
-  the cardioid);
+  height 0.35 m and wall 5 mm, a mirror inside and dull metal outside (a coffee cup's
+  wall: under caustic-ring.toml's far light its caustic is a nephroid);
 - ``meshes/pepper-shaker.obj``: a glass pepper shaker, walls 24 cm thick around a cavity
   of radius 6 cm and an 8 cm glass bottom, with a mirror cap; its ``.mtl`` gives the glass (``illum 7``, ``Ni 1.5``) and
   the mirror (``illum 3``, ``Ks``).
