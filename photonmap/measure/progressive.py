@@ -43,8 +43,9 @@ point (``visible_points.disc_coverage``): within R of an edge, a corner or an ob
 standing on the surface, where the disc leaves the surface or runs under the object,
 the paper's estimate is dark by up to half, and its squared bias falls only as fast as
 R, the width of that strip (passes^(-1/6)). (Beyond Hachisuka and Jensen.) What is left
-is the blur of light that changes within R, at a shadow's edge above all: that bias too
-goes with R, so it falls, slowly. Each pass's eye rays are placed in their pixels by a
+is the blur of light that changes within R, at the image's edges above all (the light's
+rim, where surfaces meet or end): in theory it goes with R, so it falls, slowly;
+``benchmarks/ppm_bias.py`` measures it (docs/error-vs-time.md). Each pass's eye rays are placed in their pixels by a
 shifted Sobol point (``visible_points.pass_jitter``), so that a pixel's passes spread
 evenly over it; that matters most where a pixel straddles an edge, the light's above all,
 which some of its eye rays see and others do not. (Beyond Hachisuka and Jensen, who

@@ -38,6 +38,7 @@ REFERENCES = {   # name: (scene, file written, width, height)
                             DATA / "obj" / "CornellBox-Original-mitsuba.npy", 128, 128),
     "cornell_box": (DATA / "obj" / "cornell_box.toml",
                     DATA / "obj" / "cornell_box-mitsuba.npy", 128, 128),
+    "cornell-twosided": ("cornell", DATA / "cornell-twosided-256.npy", 256, 256),
     "cornell-spheres": ("cornell-spheres", DATA / "cornell-spheres-128.npy", 128, 128),
     "cornell-glossy": (DATA / "cornell-glossy.toml", DATA / "cornell-glossy-128.npy", 128, 128),
     "textured-box": (DATA / "obj" / "textured-box.toml",
