@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .glossy import glossy_bounce, glossy_reflectance, mis_weight
+from .scene.texture import glossy_lobe, roughness_range
 from .support.sampling import channel_max, dot, take
 from .support.trace import offset_origin
 
@@ -85,10 +86,11 @@ class GlossyLobe:
     roughness: np.ndarray
 
     @staticmethod
-    def at(scene, material, direction):
-        """The lobes of hits on ``material`` (n,) reached along ``direction`` (n, 3)."""
-        return GlossyLobe(-direction, take(scene.glossy, material),
-                          np.take(scene.roughness, material))
+    def at(scene, hits, direction):
+        """The lobes at ``hits`` (n) reached along ``direction`` (n, 3): rho_g and alpha
+        of their materials, with the lobes' maps where they have them
+        (:func:`scene.texture.glossy_lobe`)."""
+        return GlossyLobe(-direction, *glossy_lobe(scene, hits, hits.material))
 
     def select(self, index):
         return GlossyLobe(take(self.outgoing, index), take(self.reflectance, index),
@@ -134,29 +136,29 @@ def glossy_rays(scene, tracer, hits, direction, weight, *, rng):
     found = hits.select(shiny)
     arriving = take(direction, shiny)
     shading, geometric = found.facing(arriving)
-    leaving, lobe_weight, pdf = glossy_bounce(arriving, shading, geometric,
-                                              np.take(scene.roughness, found.material),
+    reflectance, roughness = glossy_lobe(scene, found, found.material)
+    leaving, lobe_weight, pdf = glossy_bounce(arriving, shading, geometric, roughness,
                                               rng.random((len(shiny), 2)))
-    keep = np.flatnonzero(lobe_weight > 0.0)
-    new_weight = take(weight, shiny[keep]) * take(scene.glossy, found.material[keep])
+    # (a map can make rho_g black at a point: no ray goes on from there)
+    keep = np.flatnonzero((lobe_weight > 0.0) & (channel_max(reflectance) > 0.0))
+    new_weight = take(weight, shiny[keep]) * take(reflectance, keep)
     new_weight *= lobe_weight[keep, None]
     leaving = take(leaving, keep)
     return (tracer.leave(found.select(keep), leaving), leaving, new_weight, shiny[keep],
             np.take(pdf, keep))
 
 
-def photon_glossy_bounce(scene, tracer, position, arriving, shading, geometric, material, *,
-                         rng):
+def photon_glossy_bounce(scene, tracer, hits, rows, arriving, shading, geometric, *, rng):
     """The glossy survivors of the photon pass: a sample of each one's lobe.
 
     Parameters
     ----------
     scene : Scene
     tracer : support.trace.RayTracer
-    position : (n, 3) float64, the hit points
+    hits : support.trace.Hits, the bounce's hits
+    rows : (n,) int64, the rows of ``hits`` the glossy survivors are at
     arriving : (n, 3) float64, the photons' directions of travel
     shading, geometric : (n, 3) float64, unit normals on the side the photons came from
-    material : (n,) int64, the hits' materials
     rng : numpy.random.Generator
 
     Returns
@@ -166,9 +168,10 @@ def photon_glossy_bounce(scene, tracer, position, arriving, shading, geometric, 
     weight : (n,) float64, f_GGX cos / pdf = G1(w_i) (0 below the surface): the power
         takes it, besides rho_g / P_g
     """
-    leaving, weight, _ = glossy_bounce(arriving, shading, geometric,
-                                       np.take(scene.roughness, material),
+    roughness = glossy_lobe(scene, hits, np.take(hits.material, rows), rows)[1]
+    leaving, weight, _ = glossy_bounce(arriving, shading, geometric, roughness,
                                        rng.random((len(arriving), 2)))
+    position = take(hits.position, rows)
     return leaving, offset_origin(position, geometric, leaving, tracer.epsilon), weight
 
 
@@ -237,12 +240,21 @@ def gather_glossy_rays(scene, tracer, triangle, u, v, distance, direction, weigh
 def plan_line(scene, settings):
     """What the renderer does with the scene's glossy lobes, for the plan."""
     used = np.unique(scene.triangle_material)
-    names = [f"{scene.materials[m].name} (alpha {scene.materials[m].roughness:.3g})"
-             for m in used if scene.is_glossy[m]]
+    names = [lobe_words(scene.materials[m]) for m in used if scene.is_glossy[m]]
     return (f"glossy lobes: {', '.join(names)}; eye rays and gather rays go on along one "
             f"sample of each lobe (up to {settings.max_depth} bounces), the lobes' direct "
             "light from shadow rays and lobe samples weighted by multiple importance "
             "sampling; photons bounce off them as specular (L S+ D: the caustic map's)")
+
+
+def lobe_words(material):
+    """A glossy material's name and alpha for the plan, ``floor (alpha 0.15)``, with the
+    range of alpha its map_Ns gives and where map_Ks varies its reflectance."""
+    least, largest = roughness_range(material)
+    alpha = f"alpha {least:.3g}" if least == largest else (
+        f"alpha {least:.3g} to {largest:.3g} by map_Ns")
+    maps = "; rho_g by map_Ks" if material.glossy_texture is not None else ""
+    return f"{material.name} ({alpha}{maps})"
 
 
 @dataclass(frozen=True)
@@ -301,7 +313,7 @@ class GlossyEyeRays:
         rays along ``direction`` (n, 3); None in a scene without glossy lobes."""
         if not self.active:
             return None
-        return GlossyLobe.at(self.scene, shaded.material, take(direction, rows))
+        return GlossyLobe.at(self.scene, shaded, take(direction, rows))
 
     def with_lobe_rays(self, tracer, rays, hits, direction, weight, *, rng):
         """The specular branches ``rays`` (origin, direction, weight, parent) and one

@@ -50,7 +50,7 @@ import numpy as np
 from .glossy_passes import photon_glossy_bounce, roulette_with_glossy
 from .scatter_log import (ABSORBED, DIFFUSE, ESCAPED, GLOSSY, REFRACTED, SPECULAR, PassLog,
                           ScatterStats, Survivors, group_survivors)
-from .scene.texture import diffuse_reflectance
+from .scene.texture import diffuse_reflectance, glossy_lobe
 from .store import PhotonRecords, cache_photons
 from .support.optics import dielectric_interface, mirror_direction
 from .support.sampling import channel_max, diffuse_bounce, take
@@ -164,7 +164,7 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
     # rho_d, rho_s, rho_t of each material; a part no material has is left out (P = 0)
     parts = [table if np.any(table > 0.0) else None
              for table in (scene.diffuse, scene.specular, scene.transmission)]
-    glossy = scene.glossy if scene.has_glossy else None     # rho_g (beyond the lecture)
+    glossy = scene.has_glossy               # a glossy lobe, rho_g (beyond the lecture)
     flight = Flight(photons.position, photons.direction, photons.power,
                     np.full(len(photons), DIRECT, dtype=np.uint8),
                     np.arange(len(photons), dtype=np.int64))
@@ -187,11 +187,11 @@ def trace_photons(scene, tracer, photons, *, rng, max_bounces=DEFAULT_MAX_BOUNCE
         rho_s = None if parts[1] is None else take(parts[1], material)
         rho_t = None if parts[2] is None else take(parts[2], material)
         probabilities = roulette_probabilities(flight.power, rho_d, rho_s, rho_t)
-        if glossy is None:
+        if not glossy:
             probabilities += (np.zeros(len(flight)),)
-        else:                                   # P_g after P_d, P_s and P_t
+        else:                                   # P_g after P_d, P_s and P_t (rho_g: its map's)
             probabilities = roulette_with_glossy(*probabilities, flight.power,
-                                                 take(glossy, material))
+                                                 glossy_lobe(scene, hits, material)[0])
         outcome = roulette(*probabilities[:3], rng.random(len(flight)), probabilities[3])
         outcome[~hits.hit] = ESCAPED
         log.count(outcome, flight.power, bounce)
@@ -244,9 +244,8 @@ def scatter_survivors(scene, tracer, hits, facing, material, flight, outcome, pr
     k = survivors.lobes[GLOSSY]
     if k.stop > k.start:        # beyond the lecture: a sample of the lobe, f cos / pdf
         leaving[k], origin[k], lobe_weight = photon_glossy_bounce(
-            scene, tracer, origin[k], take(flight.direction, order[k]),
-            take(facing[0], order[k]), take(facing[1], order[k]), survivors.material[k],
-            rng=rng)
+            scene, tracer, hits, order[k], take(flight.direction, order[k]),
+            take(facing[0], order[k]), take(facing[1], order[k]), rng=rng)
         survivors.reflectance[k] *= lobe_weight[:, None]
     # The path type of the photons that go on: a diffuse bounce makes it INDIRECT (a
     # glossy one counts as specular: glossy_passes.py says why)

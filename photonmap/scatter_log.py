@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .scene.texture import diffuse_reflectance
+from .scene.texture import diffuse_reflectance, glossy_lobe
 from .store import PhotonRecords
 from .support.sampling import take
 
@@ -134,7 +134,8 @@ def group_survivors(scene, hits, material, outcome, probabilities):
 
     ``hits`` (support.trace.Hits), ``material`` (n,) int64 and ``outcome`` (n,) are the
     bounce's, ``probabilities`` its (p_d, p_s, p_t) or, with glossy lobes, (p_d, p_s, p_t,
-    p_g), (n,) each; rho_d is the texture's where a diffuse survivor landed on one.
+    p_g), (n,) each; rho_d is the texture's where a diffuse survivor landed on one (and
+    rho_g its lobe's map's: scene.texture.glossy_lobe).
     Returns :class:`Survivors`.
     """
     if len(probabilities) == GLOSSY:            # no glossy lobe: no GLOSSY outcome either
@@ -146,11 +147,13 @@ def group_survivors(scene, hits, material, outcome, probabilities):
     t = s + counts[REFRACTED]
     lobes = {DIFFUSE: slice(0, d), SPECULAR: slice(d, s), REFRACTED: slice(s, t),
              GLOSSY: slice(t, len(order))}
-    tables = {SPECULAR: scene.specular, REFRACTED: scene.transmission, GLOSSY: scene.glossy}
+    tables = {SPECULAR: scene.specular, REFRACTED: scene.transmission}
     material = np.take(material, order)
     probability = np.concatenate([np.take(probabilities[lobe], order[lobes[lobe]])
                                   for lobe in lobes])
     reflectance = [diffuse_reflectance(scene, hits, material[lobes[DIFFUSE]],
                                        rows=order[lobes[DIFFUSE]])]
     reflectance += [take(tables[lobe], material[lobes[lobe]]) for lobe in tables]
+    reflectance.append(glossy_lobe(scene, hits, material[lobes[GLOSSY]],
+                                   rows=order[lobes[GLOSSY]])[0])
     return Survivors(order, lobes, material, probability, np.concatenate(reflectance))

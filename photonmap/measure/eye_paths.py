@@ -6,7 +6,8 @@ steps once:
 
 - the scene's material tables (:class:`Materials`), looked up by the hit's material (the
   diffuse reflectance at a hit is ``scene.texture.diffuse_reflectance``'s, which every
-  pass takes: Kd, times the texture where there is one);
+  pass takes: Kd, times the texture where there is one; a glossy lobe's reflectance and
+  alpha are ``scene.texture.glossy_lobe``'s, with the lobe's maps);
 - next-event estimation at the diffuse hits (:func:`add_direct_light`, through the
   renderer's own :func:`photonmap.direct.direct_light`);
 - the choice of the bounce (:func:`choose_bounces`): diffuse, mirror, dielectric or

@@ -193,7 +193,7 @@ def trace_paths(scene, tracer, camera, pixel, materials, samples, *, rng,
         normal = side * hits.shading_normal    # both normals on the side the ray came from
         geometric = side * hits.geometric_normal
         rho_d = diffuse_reflectance(scene, hits, material)
-        lobe = None if light_area is None else GlossyLobe.at(scene, material, direction)
+        lobe = None if light_area is None else GlossyLobe.at(scene, hits, direction)
         add_direct_light(scene, tracer, radiance, path, throughput, hits.position, normal,
                          geometric, rho_d, rng=rng, glossy=lobe)
 

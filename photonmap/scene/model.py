@@ -37,8 +37,11 @@ class Material:
     roughness : float, that lobe's width, GGX's alpha
     texture : scene.texture.Texture or None, T: where a triangle has texture coordinates
         the diffuse reflectance is ``diffuse * T(u, v)`` (MTL's map_Kd, a TOML texture)
-    glossy_texture, exponent_texture : Texture or None, MTL's map_Ks and map_Ns, read
-        and kept (they multiply Ks and Ns; no pass applies them)
+    glossy_texture : Texture or None, MTL's map_Ks on a glossy lobe: where a triangle has
+        texture coordinates the lobe's reflectance is ``glossy * T(u, v)``
+    exponent_texture : Texture or None, MTL's map_Ns on a glossy lobe: there the Phong
+        exponent is Ns times T's luminance, and alpha = sqrt(2 / (Ns T + 2))
+        (:func:`scene.texture.glossy_lobe` applies both maps)
     """
 
     name: str
@@ -128,6 +131,8 @@ class Scene:
         corners; None where no triangle is textured
     textured : (m,) bool or None, the triangle takes its material's texture (it has one,
         and the triangle has texture coordinates); None where none does
+    glossy_textured : (m,) bool or None, the same for the maps of a glossy lobe (map_Ks,
+        map_Ns); None where no triangle takes one
     diffuse, specular, transmission, emission, glossy : (M, 3) float64, the materials as
         tables
     ior, roughness : (M,) float64
@@ -147,6 +152,7 @@ class Scene:
     notes: tuple = ()
     texture_uv: np.ndarray = None
     textured: np.ndarray = None
+    glossy_textured: np.ndarray = None
 
     # The materials as tables, one row per material, made once
 
@@ -255,7 +261,7 @@ class Scene:
         return Scene(self.name, self.path, camera, self.materials, self.shapes,
                      self.triangles * factor, self.vertex_normals, self.triangle_material,
                      area_lights, point_lights, render, self.notes, self.texture_uv,
-                     self.textured)
+                     self.textured, self.glossy_textured)
 
 
 def read_only(array):

@@ -123,14 +123,14 @@ def scene_from_dict(data, path="<dict>"):
     render = data.get("render", {})
     check_keys(path, "render", render, RENDER_KEYS)
     check_render_settings(path, render)
-    texture_uv, textured, texture_notes = texture_arrays(
+    texture_fields, texture_notes = texture_arrays(
         path, materials, len(data.get("materials", {})), shapes, uv, has_uv)
     return Scene(
         name=path.stem, path=path, camera=camera, materials=tuple(materials),
         shapes=tuple(shapes), triangles=np.concatenate(triangles),
         vertex_normals=np.concatenate(normals), triangle_material=np.concatenate(material_of),
         area_lights=tuple(area_lights), point_lights=tuple(point_lights), render=dict(render),
-        notes=tuple(notes + texture_notes), texture_uv=texture_uv, textured=textured)
+        notes=tuple(notes + texture_notes), **texture_fields)
 
 
 def shape_parts(path, entry_name, entry, shape_name, materials, material_index):
@@ -153,35 +153,49 @@ def shape_parts(path, entry_name, entry, shape_name, materials, material_index):
 def glossy_note(material):
     """What a scene file's glossy material was read as (a line of the plan)."""
     reflectance = " ".join(f"{value:g}" for value in material.glossy)
+    mapped = " times its glossy_texture" if material.glossy_texture is not None else ""
     return (f"materials.{material.name}: glossy lobe, GGX alpha {material.roughness:g} "
-            f"(roughness), reflectance {reflectance} (glossy)")
+            f"(roughness), reflectance {reflectance} (glossy){mapped}")
 
 
 def texture_arrays(path, materials, scene_materials, shapes, uv, has_uv):
-    """The scene's texture coordinates (m, 3, 2) and which triangles take their material's
-    texture (m,) bool, both None if none does; and a note on each shape whose material is
-    one of the scene file's first ``scene_materials`` (an MTL's say their own) and has a
-    texture: where it was read from and on how many triangles (those without texture
-    coordinates take the diffuse reflectance alone)."""
+    """The scene's texture arrays, {"texture_uv": its texture coordinates (m, 3, 2),
+    "textured": which triangles take their material's texture (m,) bool,
+    "glossy_textured": which take its glossy lobe's maps (m,) bool}, each None if none
+    does (the coordinates if no triangle takes a map); and a note on each shape whose
+    material is one of the scene file's first ``scene_materials`` (an MTL's say their own)
+    and has a texture: where it was read from and on how many triangles (those without
+    texture coordinates take the material's own values)."""
     has_uv = np.concatenate(has_uv)
     textured = has_uv.copy()
+    glossy_textured = has_uv.copy()
     notes = []
     for shape in shapes:
-        if materials[shape.material].texture is None:
+        material = materials[shape.material]
+        if material.glossy_texture is None and material.exponent_texture is None:
+            glossy_textured[shape.start:shape.stop] = False
+        if material.texture is None:
             textured[shape.start:shape.stop] = False
-        elif shape.material < scene_materials:
-            placed = int(np.sum(has_uv[shape.start:shape.stop]))
-            texture = materials[shape.material].texture
+        if shape.material >= scene_materials:
+            continue
+        placed = int(np.sum(has_uv[shape.start:shape.stop]))
+        for texture, what, alone in ((material.texture, "texture", "diffuse"),
+                                     (material.glossy_texture, "glossy texture", "glossy")):
+            if texture is None:
+                continue
             written = (texture.file.relative_to(path.parent)
                        if texture.file.is_relative_to(path.parent) else texture.file)
-            notes.append(f"{shape.name}: material {materials[shape.material].name}, texture "
-                         f"{written} ({texture.describe()}) on {placed:,} of its "
+            notes.append(f"{shape.name}: material {material.name}, {what} {written} "
+                         f"({texture.describe()}) on {placed:,} of its "
                          f"{shape.stop - shape.start:,} triangles" + (
-                             " (the others have no texture coordinates: diffuse alone)"
+                             f" (the others have no texture coordinates: {alone} alone)"
                              if placed < shape.stop - shape.start else ""))
-    if not np.any(textured):
-        return None, None, notes
-    return np.concatenate(uv), textured, notes
+    fields = {"texture_uv": None,
+              "textured": textured if np.any(textured) else None,
+              "glossy_textured": glossy_textured if np.any(glossy_textured) else None}
+    if fields["textured"] is not None or fields["glossy_textured"] is not None:
+        fields["texture_uv"] = np.concatenate(uv)
+    return fields, notes
 
 
 def is_obj_with_mtl(entry):

@@ -27,6 +27,22 @@ specification has it: "the map_Kd value is multiplied by the Kd value".
 Every pass reads rho_d at a hit from :func:`diffuse_reflectance` (photons' roulette and
 survivor power, direct light, the radiance estimates, final gathering, the path
 tracer), so an untextured material costs what it did: a table look-up by material.
+
+**A glossy lobe's maps** (MTL's ``map_Ks`` and ``map_Ns``, on a material whose ``Ks``
+and ``Ns`` are a GGX lobe: :mod:`photonmap.glossy`) vary the lobe over the surface:
+
+    rho_g(x) = K_s * T_Ks(u, v)                          (map_Ks, a colour: sRGB decoded)
+    N_s(x) = N_s * Y(T_Ns(u, v)),  alpha(x) = sqrt(2 / (N_s(x) + 2))     (map_Ns, raw)
+
+with ``Y = 0.2126 R + 0.7152 G + 0.0722 B`` the luminance, the channel the MTL
+specification reads from a map of a number unless ``-imfchan`` says otherwise (a grey
+image gives its grey), and ``N_s`` the exponent the material's alpha came from. Every
+texel is at most 1, so rho_g(x) <= K_s and alpha(x) >= alpha: a map never makes the lobe
+brighter or sharper than the material's own, and ``K_d + K_s <= 1`` holds at every texel
+as it does for the material. Every pass reads the lobe at a hit from
+:func:`glossy_lobe` (the photons' roulette, survivor power and bounce, the eye and
+gather rays' lobe samples, their direct light, the path tracer); a scene without such
+maps reads the material tables alone, as before.
 """
 
 from dataclasses import dataclass
@@ -36,6 +52,7 @@ import numpy as np
 
 from ..support.sampling import take
 
+LUMINANCE = np.array([0.2126, 0.7152, 0.0722])     # Y of linear RGB (ITU-R BT.709)
 SRGB_MODES = ("1", "L", "LA", "P", "PA", "RGB", "RGBA", "RGBX", "CMYK", "YCbCr")
 WIDE_MODES = ("I;16", "I;16L", "I;16B", "I")     # 16-bit grey (PNG)
 
@@ -192,3 +209,66 @@ def apply_textures(scene, values, triangle, u, v):
         mine = np.flatnonzero(material == index)
         values[rows[mine]] *= scene.materials[index].texture.lookup(take(uv, mine))
     return values
+
+
+# The glossy lobe at hits: the one place every pass reads rho_g and alpha
+
+def glossy_lobe(scene, hits, material, rows=None):
+    """rho_g and GGX's alpha at hits: ``Ks`` and alpha of their material, with the maps
+    of its lobe (map_Ks, map_Ns) applied where the triangle hit takes them.
+
+    Parameters
+    ----------
+    scene : Scene
+    hits : support.trace.Hits, with their triangles and barycentrics (a miss, triangle
+        -1, takes its material's own)
+    material : (n,) int, the material of each (of each of the ``rows``)
+    rows : (n,) int or None, the rows of ``hits`` to take (None: all of them)
+
+    Returns
+    -------
+    reflectance : (n, 3) float64, rho_g, a new array
+    roughness : (n,) float64, alpha, a new array
+    """
+    reflectance = take(scene.glossy, material)
+    roughness = np.take(scene.roughness, material)
+    if scene.glossy_textured is None:
+        return reflectance, roughness    # no map: the tables alone, nothing more to do
+    triangle = hits.triangle if rows is None else np.take(hits.triangle, rows)
+    mapped = np.flatnonzero((triangle >= 0)
+                            & np.take(scene.glossy_textured, np.maximum(triangle, 0)))
+    if len(mapped) == 0:
+        return reflectance, roughness
+    u = hits.u if rows is None else np.take(hits.u, rows)
+    v = hits.v if rows is None else np.take(hits.v, rows)
+    hit = np.take(triangle, mapped)
+    uv = texture_coordinates(scene.texture_uv, hit, np.take(u, mapped), np.take(v, mapped))
+    which = np.take(scene.triangle_material, hit)
+    for index in np.unique(which):                      # a loop over mapped materials
+        mine = np.flatnonzero(which == index)
+        chosen = scene.materials[index]
+        if chosen.glossy_texture is not None:
+            reflectance[mapped[mine]] *= chosen.glossy_texture.lookup(take(uv, mine))
+        if chosen.exponent_texture is not None:
+            scale = chosen.exponent_texture.lookup(take(uv, mine)) @ LUMINANCE
+            roughness[mapped[mine]] = mapped_roughness(chosen.roughness, scale)
+    return reflectance, roughness
+
+
+def mapped_roughness(roughness, scale):
+    """alpha(x) = sqrt(2 / (N_s s + 2)) where a map scales the lobe's exponent by ``s``
+    (n,) in [0, 1], N_s = 2 / alpha^2 - 2 being the exponent of the material's
+    ``roughness`` alpha (the inverse of ``alpha = sqrt(2 / (N_s + 2))``). (n,) float64,
+    from ``roughness`` (s = 1) to 1 (s = 0)."""
+    shininess = 2.0 / (roughness * roughness) - 2.0
+    return np.sqrt(2.0 / (shininess * np.clip(scale, 0.0, 1.0) + 2.0))
+
+
+def roughness_range(material):
+    """The least and the largest alpha of a material's glossy lobe over the texels of its
+    map_Ns (its own alpha twice where it has none), for the plan."""
+    if material.exponent_texture is None:
+        return material.roughness, material.roughness
+    scale = material.exponent_texture.texels.reshape(-1, 3).astype(np.float64) @ LUMINANCE
+    alpha = mapped_roughness(material.roughness, np.array([scale.max(), scale.min()]))
+    return float(alpha[0]), float(alpha[1])

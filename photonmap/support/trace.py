@@ -137,7 +137,7 @@ class RayTracer:
             rtol=0.0, atol=1e-9), axis=1)                         # (m,) bool
         self.any_smooth = bool(self.smooth.any())
         # Hits keep their barycentrics where a texture is looked up with them
-        self.textured = scene.textured is not None
+        self.textured = scene.texture_uv is not None
         self.embree = rtcore_scene.EmbreeScene()
         mesh_construction.TriangleMesh(self.embree, scene.triangles.astype(np.float32))
 
