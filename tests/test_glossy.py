@@ -15,7 +15,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from scipy import stats
+from PIL import Image
+from scipy import interpolate, stats
 
 from photonmap import glossy, glossy_passes, load_scene
 from photonmap.direct import direct_light
@@ -263,16 +264,19 @@ def test_mis_weights_of_one_direction_add_up_to_one():
 
 # The lobe in the passes: photons keep their expected power, direct light its closed form
 
-def glossy_floor(glossy=0.8, roughness=0.3, diffuse=0.0, ceiling=0.5, light=None):
-    """A glossy floor (y = 0, 200 m wide) under a diffuse ceiling (y = 2); a point light,
-    or ``light``, a square area light facing down."""
+def glossy_floor(glossy=0.8, roughness=0.3, diffuse=0.0, ceiling=0.5, light=None,
+                 scale=100.0, glossy_texture=None):
+    """A glossy floor (y = 0, 2 ``scale`` wide, its lobe's reflectance mapped by
+    ``glossy_texture`` if given) under a diffuse ceiling (y = 2); a point light, or
+    ``light``, a square area light facing down."""
+    floor = {"diffuse": diffuse, "glossy": glossy, "roughness": roughness}
+    if glossy_texture is not None:
+        floor["glossy_texture"] = glossy_texture
     data = {
         "camera": {"position": [0, 1, 3], "look_at": [0, 0, 0], "fov": 40, "width": 4,
                    "height": 4},
-        "materials": {"floor": {"diffuse": diffuse, "glossy": glossy,
-                                "roughness": roughness},
-                      "ceiling": {"diffuse": ceiling}},
-        "shapes": [{"name": "floor", "type": "rectangle", "material": "floor", "scale": 100,
+        "materials": {"floor": floor, "ceiling": {"diffuse": ceiling}},
+        "shapes": [{"name": "floor", "type": "rectangle", "material": "floor", "scale": scale,
                     "rotate": {"axis": "x", "degrees": -90}},
                    {"name": "ceiling", "type": "rectangle", "material": "ceiling",
                     "scale": 100, "translate": [0, 2, 0],
@@ -306,47 +310,143 @@ def test_photons_keep_the_power_the_lobe_reflects():
     assert np.all(np.abs(reflected - expected) < 4 * sigma), (reflected, expected)
 
 
+# The floor of mapped_floor: its lobe's map_Ks (sRGB) and map_Ns (raw, grey), 2 x 2 texels
+MAP_KS = np.array([[[255, 255, 255], [255, 128, 64]], [[64, 128, 255], [128, 128, 128]]],
+                  dtype=np.uint8)
+MAP_NS = np.array([[255, 64], [128, 0]], dtype=np.uint8)
+
+
+def mapped_floor(tmp_path):
+    """glossy_floor's ceiling over a glossy floor read from an OBJ: 4 m square at y = 0,
+    its texture coordinates (u, v) = ((x + 2) / 4, (2 - z) / 4), its MTL material Kd 0,
+    Ks 0.8, Ns 30 (alpha 0.25) with map_Ks MAP_KS and map_Ns MAP_NS."""
+    Image.fromarray(MAP_KS).save(tmp_path / "ks.png")
+    Image.fromarray(MAP_NS).save(tmp_path / "ns.png")
+    (tmp_path / "floor.mtl").write_text("newmtl polished\nKd 0 0 0\nKs 0.8 0.8 0.8\n"
+                                        "Ns 30\nillum 2\nmap_Ks ks.png\nmap_Ns ns.png\n")
+    (tmp_path / "floor.obj").write_text(
+        "mtllib floor.mtl\nv -2 0 2\nv 2 0 2\nv 2 0 -2\nv -2 0 -2\nvt 0 0\nvt 1 0\n"
+        "vt 1 1\nvt 0 1\nusemtl polished\nf 1/1 2/2 3/3 4/4\n")
+    return scene_from_dict({
+        "camera": {"position": [0, 1, 3], "look_at": [0, 0, 0], "fov": 40, "width": 4,
+                   "height": 4},
+        "materials": {"ceiling": {"diffuse": 0.5}},
+        "shapes": [{"name": "floor", "type": "mesh", "file": "floor.obj"},
+                   {"name": "ceiling", "type": "rectangle", "material": "ceiling",
+                    "scale": 100, "translate": [0, 2, 0],
+                    "rotate": {"axis": "x", "degrees": 90}}],
+        "lights": [{"position": [0, 1, 0], "intensity": 1}]}, path=tmp_path / "floor.toml")
+
+
+def test_photons_keep_the_power_a_mapped_lobe_reflects(tmp_path):
+    # Parallel photons at 60 degrees onto mapped_floor, landing uniformly on its middle
+    # 3 m: each goes on along the lobe with probability P_g = max_c rho_g(x) (white
+    # photons, no diffuse part) and power Phi rho_g(x) G1 / P_g, so what reaches the
+    # ceiling or escapes is sum_i Phi rho_g(x_i) A(w_o, alpha(x_i)): rho_g(x) = 0.8 T_Ks,
+    # alpha(x) = sqrt(2 / (30 Y(T_Ns) + 2)), T looked up at each landing point's (u, v)
+    # from the geometry, and the lobe's albedo A from the quadrature above (a spline
+    # through 16 values of alpha).
+    scene = mapped_floor(tmp_path)
+    n = 100_000
+    rng = np.random.default_rng(33)
+    landing = np.column_stack([rng.uniform(-1.5, 1.5, n), np.zeros(n), rng.uniform(-1.5, 1.5, n)])
+    direction = np.tile([np.sin(np.radians(60)), -np.cos(np.radians(60)), 0.0], (n, 1))
+    photons = Photons(landing - 2.0 * direction, direction, np.full((n, 3), 1.0 / n))
+    records, stats_ = trace_photons(scene, RayTracer(scene, workers=1), photons, rng=rng,
+                                    max_bounces=2)
+    assert np.all(records.bounces == 1)                # none on the floor: all at the ceiling
+    reflected = records.power.sum(axis=0) + stats_.escaped_power
+    material = scene.materials[scene.shapes[0].material]
+    uv = np.column_stack([(landing[:, 0] + 2) / 4, (2 - landing[:, 2]) / 4])
+    rho_g = 0.8 * material.glossy_texture.lookup(uv)                        # (n, 3)
+    luminance = material.exponent_texture.lookup(uv) @ [0.2126, 0.7152, 0.0722]
+    alpha = np.sqrt(2.0 / (30.0 * luminance + 2.0))
+    nodes = np.linspace(0.25, 1.0, 16)
+    albedo = interpolate.CubicSpline(nodes, [directional_albedo(0.5, a) for a in nodes])
+    expected = (rho_g * albedo(alpha)[:, None]).sum(axis=0) / n
+    p_g = rho_g.max(axis=1)
+    # X = Phi rho_g G1 / P_g with probability P_g, else 0: Var(X) <= E[X^2] <= Phi^2 rho_g^2 / P_g
+    sigma = np.sqrt(((rho_g / n) ** 2 / p_g[:, None]).sum(axis=0))
+    assert np.all(np.abs(reflected - expected) < 4 * sigma), (reflected, expected, sigma)
+    assert abs(stats_.glossy - p_g.sum()) < 4 * np.sqrt(np.sum(p_g * (1 - p_g)))
+    # The maps matter here: the material's own Ks and alpha would reflect far more
+    unmapped = 0.8 * directional_albedo(0.5, 0.25)
+    assert np.all(np.abs(unmapped - expected) > 20 * sigma)
+
+
+SQUARE_LIGHT = {"name": "lamp", "type": "rectangle", "material": "lamp", "scale": 0.2,
+                "translate": [-0.5, 1.0, 0.0], "rotate": {"axis": "x", "degrees": 90}}
+SEEN_FROM = np.array([np.sin(np.radians(40)), np.cos(np.radians(40)), 0.0])   # w_o
+
+
+def direct_light_by_both(scene, point, n, rng):
+    """The direct light at ``point`` on the floor (y = 0) seen from SEEN_FROM by n eye
+    rays: direct_light's shadow rays (weighted by the power heuristic) plus the rays' lobe
+    samples that meet the light (weighted by lobe_sample_mis_weight). Its mean (3,) and
+    standard error (3,)."""
+    tracer = RayTracer(scene, workers=1)
+    arriving = -np.tile(SEEN_FROM, (n, 1))
+    hits = tracer.intersect(point + np.tile(SEEN_FROM, (n, 1)) * 1e-3, arriving)
+    assert np.all(hits.hit)
+    normal = np.tile([0.0, 1.0, 0.0], (n, 1))
+    lobe = glossy_passes.GlossyLobe.at(scene, hits, arriving)
+    by_light = direct_light(scene, tracer, hits.position, normal, normal, np.zeros((n, 3)),
+                            rng=rng, glossy=lobe)
+    origin, direction, weight, _, pdf = glossy_passes.glossy_rays(
+        scene, tracer, hits, arriving, np.ones((n, 3)), rng=rng)
+    found = tracer.intersect(origin, direction)
+    lit = found.hit & (np.sum(direction * found.geometric_normal, axis=1) < 0)
+    light_area = glossy_passes.light_area_of_triangles(scene)
+    mis = glossy_passes.lobe_sample_mis_weight(light_area, found, found.distance,
+                                               direction, pdf)
+    by_lobe = np.zeros((n, 3))
+    by_lobe[:len(weight)] = np.where(lit[:, None], weight * mis[:, None], 0.0)
+    total = by_light + by_lobe
+    return total.mean(axis=0), total.std(axis=0) / np.sqrt(n)
+
+
+def square_light_quadrature(point, roughness):
+    """int f_GGX L_e cos over SQUARE_LIGHT (L_e = 1) at ``point`` on the floor seen from
+    SEEN_FROM: the midpoint rule on 400 x 400 points of the light."""
+    grid = (np.arange(400) + 0.5) / 400 * 0.4 - 0.2
+    x, z = np.meshgrid(grid - 0.5, grid, indexing="ij")
+    y = np.stack([x.ravel(), np.ones(x.size), z.ravel()], axis=1) - point
+    distance2 = np.sum(y * y, axis=1)
+    w_i = y / np.sqrt(distance2)[:, None]
+    f, _ = glossy.glossy_reflectance(np.tile(SEEN_FROM, (len(y), 1)), w_i,
+                                     np.tile([0.0, 1.0, 0.0], (len(y), 1)), roughness)
+    return np.sum(f * w_i[:, 1] * w_i[:, 1] / distance2) * (0.4 / 400) ** 2
+
+
 def test_light_and_lobe_samples_add_up_to_the_direct_light():
     # A small square light (0.4 m, L_e = 1) 1 m above a glossy point, seen 40 degrees off
-    # the normal: direct_light's shadow rays (weighted by the power heuristic) plus the
-    # eye rays' lobe samples that meet the light (weighted by lobe_sample_mis_weight) give
+    # the normal: shadow rays and lobe samples, each weighted by the power heuristic, give
     # the quadrature of rho_g f_GGX L_e cos over the light, for a sharp and a rough lobe.
-    light = {"name": "lamp", "type": "rectangle", "material": "lamp", "scale": 0.2,
-             "translate": [-0.5, 1.0, 0.0], "rotate": {"axis": "x", "degrees": 90}}
-    n = 200_000
-    outgoing = np.array([np.sin(np.radians(40)), np.cos(np.radians(40)), 0.0])
     for roughness in (0.05, 0.3):
-        scene = glossy_floor(glossy=0.6, roughness=roughness, light=light)
-        tracer = RayTracer(scene, workers=1)
-        hits = tracer.intersect(np.tile(outgoing, (n, 1)) * 1e-3 + [0, 1e-3, 0],
-                                -np.tile(outgoing, (n, 1)))
-        assert np.all(hits.hit)
-        normal = np.tile([0.0, 1.0, 0.0], (n, 1))
-        lobe = glossy_passes.GlossyLobe.at(scene, hits.material, -np.tile(outgoing, (n, 1)))
-        rng = np.random.default_rng(32)
-        by_light = direct_light(scene, tracer, hits.position, normal, normal, np.zeros((n, 3)),
-                                rng=rng, glossy=lobe)
-        origin, direction, weight, _, pdf = glossy_passes.glossy_rays(
-            scene, tracer, hits, -np.tile(outgoing, (n, 1)), np.ones((n, 3)), rng=rng)
-        found = tracer.intersect(origin, direction)
-        lit = found.hit & (np.sum(direction * found.geometric_normal, axis=1) < 0)
-        light_area = glossy_passes.light_area_of_triangles(scene)
-        mis = glossy_passes.lobe_sample_mis_weight(light_area, found, found.distance,
-                                                   direction, pdf)
-        by_lobe = np.zeros((n, 3))
-        by_lobe[:len(weight)] = np.where(lit[:, None], weight * mis[:, None], 0.0)
-        total = by_light + by_lobe
-        # the quadrature: 400 x 400 points on the light
-        grid = (np.arange(400) + 0.5) / 400 * 0.4 - 0.2
-        x, z = np.meshgrid(grid - 0.5, grid, indexing="ij")
-        y = np.stack([x.ravel(), np.ones(x.size), z.ravel()], axis=1)
-        distance2 = np.sum(y * y, axis=1)
-        w_i = y / np.sqrt(distance2)[:, None]
-        f, _ = glossy.glossy_reflectance(np.tile(outgoing, (len(y), 1)), w_i,
-                                         np.tile([0.0, 1.0, 0.0], (len(y), 1)), roughness)
-        exact = 0.6 * np.sum(f * w_i[:, 1] * w_i[:, 1] / distance2) * (0.4 / 400) ** 2
-        mean, error = total.mean(axis=0), total.std(axis=0) / np.sqrt(n)
+        scene = glossy_floor(glossy=0.6, roughness=roughness, light=SQUARE_LIGHT)
+        mean, error = direct_light_by_both(scene, np.zeros(3), 200_000,
+                                           np.random.default_rng(32))
+        exact = 0.6 * square_light_quadrature(np.zeros(3), roughness)
         assert np.all(np.abs(mean - exact) < 4 * error + 1e-4 * exact), (roughness, mean,
+                                                                         exact, error)
+
+
+def test_the_direct_light_of_a_mapped_lobe_is_its_texels():
+    # The same light over a floor whose lobe's reflectance is 0.6 T(u, v), T the checker
+    # of tests/data/textures/ks-checker.png (the floor 4 m wide: 2 x 2 texel blocks 1 m
+    # wide, their edges at x, z = 0, +-1), at the centres of a bright block, of a dark
+    # one, and on the edge between them (where the look-up blends them): 0.6 T(u, v) times
+    # the quadrature, channel by channel (T is coloured)
+    scene = glossy_floor(glossy=0.6, roughness=0.3, light=SQUARE_LIGHT, scale=2.0,
+                         glossy_texture=str(DATA / "textures" / "ks-checker.png"))
+    texture = scene.materials[0].glossy_texture
+    for number, point in enumerate(([-0.5, 0.0, 0.5], [0.5, 0.0, 0.5], [0.0, 0.0, 0.5])):
+        point = np.array(point)
+        uv = np.array([[(point[0] / 2 + 1) / 2, (-point[2] / 2 + 1) / 2]])
+        mean, error = direct_light_by_both(scene, point, 100_000,
+                                           np.random.default_rng(40 + number))
+        exact = 0.6 * texture.lookup(uv)[0] * square_light_quadrature(point, 0.3)
+        assert np.all(np.abs(mean - exact) < 4 * error + 1e-4 * exact), (point, mean,
                                                                          exact, error)
 
 

@@ -401,12 +401,13 @@ def test_an_mtl_texture_goes_on_the_faces_with_vt_and_the_plan_says_so(tmp_path)
     scene = load_scene(write_quads(tmp_path, "map_Kd -s 1 1 wood.png\nmap_Ks wood.png\n"))
     (material,) = scene.materials
     assert material.texture.describe() == "2x2 texels, sRGB"
-    assert material.glossy_texture.file == tmp_path / "wood.png"
+    assert material.glossy_texture is None              # Kd alone: no lobe for map_Ks
     assert scene.textured.tolist() == [True, True, False, False]
+    assert scene.glossy_textured is None
     assert ("shapes[0] (quads): quads/wood: 4 triangles, diffuse, textured: map_Kd wood.png "
-            "(2x2 texels, sRGB) (options left out: -s); map_Ks wood.png (2x2 texels, sRGB) "
-            "read, not applied; on 2 of its 4 triangles (the others have no vt and take Kd "
-            "alone)" in scene.notes)
+            "(2x2 texels, sRGB) (options left out: -s); map_Ks wood.png left out (no glossy "
+            "lobe: Ks and Ns with illum 2); on 2 of its 4 triangles (the others have no vt "
+            "and take Kd alone)" in scene.notes), scene.notes
     # The faces without vt take Kd alone; the others Kd times the texture
     hits = RayTracer(scene, workers=1).intersect(
         np.array([[0.7, 0.2, 1.0], [0.2, 0.7, 1.0], [2.7, 0.2, 1.0], [2.2, 0.7, 1.0]]),

@@ -37,6 +37,9 @@ loads. Each is placed by ``translate``, ``rotate`` and ``scale`` (applied as T·
 4x4 ``matrix``. A shape whose material has an emission is an area light: one-sided, it
 emits on the side its normal points to.
 
+A glossy material (beyond the lecture, :mod:`photonmap.glossy`) gives ``glossy``, the
+reflectance rho_g of a GGX lobe beside its ``diffuse`` one, and ``roughness``, its alpha.
+
 Textures (:mod:`photonmap.scene.texture`): a material's ``texture = "wood.png"`` (an image
 file beside the scene file) makes its diffuse reflectance ``diffuse * T(u, v)``, ``diffuse``
 1 if not given; the rectangle, the cube's faces and the sphere (latitude and longitude)
@@ -50,18 +53,22 @@ takes its materials from the file's MTL (:mod:`photonmap.scene.mtl`; one shape p
 material, named ``shape/material``):
 
 - ``Kd`` diffuse reflectance; ``Ke`` emission (the part is an area light);
-- ``Ks`` with ``illum 3`` or ``5``: a mirror of reflectance Ks (other illum: Ks is a
-  highlight, which photon mapping leaves out);
+- ``Ks`` with ``illum 3`` or ``5``: a mirror of reflectance Ks; with ``illum 2`` and
+  ``Ns``: a glossy lobe of reflectance Ks, GGX of alpha = sqrt(2 / (Ns + 2)) (beyond the
+  lecture: :mod:`photonmap.glossy`; Kd and Ks scaled down where they add up to more than
+  1); with any other illum, Ks is left out;
 - glass where ``illum`` is 4, 6 or 7, or ``d < 1``, or ``Tr > 0``: a dielectric of index
   ``Ni`` (default 1.5) whose transmission is ``Tf`` (default 1) times the transparency
   (``1 - d``, else ``Tr``, else 1), the diffuse part Kd times what is left;
 - ``vn`` normals shade smoothly, a smoothing group (``s 1``) without them is averaged at
   shared vertices, any other face is flat;
 - ``map_Kd`` an image that multiplies Kd on the faces with ``vt`` (Kd 1 if not given);
-  ``map_Ks`` and ``map_Ns`` are read and kept, not applied;
-- every other key (``Ka``, ``Ns``, the other maps ``map_Ka``, ``map_d``, ``bump``, ...) is
-  left out, and ``Scene.notes`` says what was read and what was left out, a line per mesh
-  and per material.
+  on a glossy lobe, ``map_Ks`` multiplies Ks and ``map_Ns`` multiplies Ns by its
+  luminance, which makes alpha vary over the surface
+  (:func:`photonmap.scene.texture.glossy_lobe`);
+- every other key (``Ka``, the other maps ``map_Ka``, ``map_d``, ``bump``, ...) is left
+  out, and ``Scene.notes`` says what was read and what was left out, a line per mesh and
+  per material.
 
 ``render model.obj`` renders a bare OBJ: a camera frames its bounding sphere from the
 front (+z, a little above), and if nothing in it emits, a point light sits at the camera.

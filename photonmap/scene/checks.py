@@ -19,7 +19,7 @@ MAX_ROUGHNESS = 1.0
 
 
 MATERIAL_KEYS = {"diffuse", "specular", "transmission", "ior", "emission", "glossy",
-                 "roughness", "texture"}
+                 "roughness", "texture", "glossy_texture"}
 
 
 SHAPE_KEYS = {"name", "type", "material", "translate", "rotate", "scale", "matrix",
@@ -137,18 +137,26 @@ def read_material(path, entry, name, table):
     alpha in [0.001, 1], and goes with a diffuse part only (not with specular or
     transmission: a surface has its diffuse part and at most one other lobe). A
     ``texture`` (an image file, relative to the scene file) makes the diffuse reflectance
-    ``diffuse * T(u, v)`` (:mod:`photonmap.scene.texture`), ``diffuse`` 1 if not given.
+    ``diffuse * T(u, v)`` (:mod:`photonmap.scene.texture`), ``diffuse`` 1 if not given;
+    a ``glossy_texture`` makes the lobe's reflectance ``glossy * T(u, v)`` (MTL's map_Ks),
+    ``glossy`` 1 if not given.
     """
     check_keys(path, entry, table, MATERIAL_KEYS)
     texture = read_material_texture(path, f"{entry}.texture", table.get("texture"))
+    glossy_texture = read_material_texture(path, f"{entry}.glossy_texture",
+                                           table.get("glossy_texture"))
+    maps = {"diffuse": texture, "glossy": glossy_texture}
     colours = {}
     for key in ("diffuse", "specular", "transmission", "glossy"):
-        default = 1.0 if key == "diffuse" and texture is not None else 0.0
+        default = 1.0 if maps.get(key) is not None else 0.0
         colour = read_vector(path, f"{entry}.{key}", table.get(key, default), broadcast=True)
         if np.any(colour < 0) or np.any(colour > 1):
             raise SceneError(path, f"{entry}.{key}",
                              f"reflectance must lie in [0, 1], not {table[key]!r}")
         colours[key] = colour
+    if glossy_texture is not None and not np.any(colours["glossy"] > 0):
+        raise SceneError(path, f"{entry}.glossy_texture", "it multiplies glossy, which is "
+                                                          "0: there is no lobe to vary")
     total = colours["diffuse"] + colours["specular"] + colours["transmission"]
     roughness = read_glossy(path, entry, table, colours)
     total = total + colours["glossy"]
@@ -162,7 +170,8 @@ def read_material(path, entry, name, table):
     if np.any(emission < 0):
         raise SceneError(path, f"{entry}.emission", "radiance must not be negative")
     return Material(name, colours["diffuse"], colours["specular"], colours["transmission"],
-                    float(ior), emission, colours["glossy"], roughness, texture)
+                    float(ior), emission, colours["glossy"], roughness, texture,
+                    glossy_texture)
 
 
 def read_glossy(path, entry, table, colours):

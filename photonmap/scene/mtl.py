@@ -2,9 +2,10 @@
 
 ``newmtl name`` starts a material; of its keys, ``Kd``, ``Ks``, ``Ke``, ``Ni``, ``d``,
 ``Tr``, ``Tf`` and ``illum`` are read, and ``Ns`` where ``Ks`` is a glossy highlight
-(:func:`mtl_material` says how), and the texture maps ``map_Kd``, ``map_Ks`` and
-``map_Ns`` (:func:`material_maps`). Every other key (``Ka``, the other maps ``map_Ka``,
-``map_d``, ``bump``, ...) is left out, and the note on each material says which.
+(:func:`mtl_material` says how), and the texture maps ``map_Kd`` and, on a glossy lobe,
+``map_Ks`` and ``map_Ns`` (:func:`material_maps`, :func:`textured_material`). Every other
+key (``Ka``, the other maps ``map_Ka``, ``map_d``, ``bump``, ...) is left out, and the
+note on each material says which.
 """
 
 from dataclasses import replace
@@ -15,7 +16,7 @@ import numpy as np
 from .checks import MIN_ROUGHNESS, read_material
 from .model import SceneError
 from .obj import NO_MATERIAL, is_number, read_statements
-from .texture import TextureError, read_texture
+from .texture import TextureError, read_texture, roughness_range
 
 MTL_KEYS = ("kd", "ks", "ke", "ni", "d", "tr", "tf", "illum")       # what is read (and Ns
                                                                     # with a glossy Ks)
@@ -214,26 +215,45 @@ def unplaced_maps(keys):
 def textured_material(path, entry, mtl_file, name, keys, material, placed):
     """The material with the maps its MTL entry names, and the words saying what was read.
 
-    ``placed`` (t,) bool: which of the material's triangles have texture coordinates; the
-    others take Kd alone, and the words say how many.
+    ``map_Kd`` multiplies Kd; ``map_Ks`` and ``map_Ns`` multiply Ks and Ns where they are
+    a glossy lobe (:func:`scene.texture.glossy_lobe`), and are left out, and said, on a
+    material that has none. ``placed`` (t,) bool: which of the material's triangles have
+    texture coordinates; the others take Kd (and Ks and Ns) alone, and the words say how
+    many.
     """
     maps = material_maps(path, entry, mtl_file, name, keys)
-    if not maps:
-        return material, ""
-    said = []
-    for what, (texture, written, options) in maps.items():
-        found = "" if texture.file == mtl_file.parent / written else (
-            f", found as {texture.file.name} beside {mtl_file.name}")
-        text = f"map_{what} {written} ({texture.describe()}{found})"
-        text += " read, not applied" * (what != "Kd")
-        said.append(text + (f" (options left out: {' '.join(options)})" if options else ""))
-    if not np.all(placed):
-        said.append(f"on {int(placed.sum()):,} of its {len(placed):,} triangles (the others "
-                    "have no vt and take Kd alone)")
+    glossy = bool(np.any(material.glossy > 0))
+    if not glossy:
+        maps = {what: read for what, read in maps.items() if what == "Kd"}
     material = replace(material, texture=maps.get("Kd", (None,))[0],
                        glossy_texture=maps.get("Ks", (None,))[0],
                        exponent_texture=maps.get("Ns", (None,))[0])
+    said = [map_words(what, read, mtl_file, material) for what, read in maps.items()]
+    said += [f"map_{key[4:]} {read_map(words)[0]} left out (no glossy lobe: Ks and Ns with "
+             "illum 2)" for key, words in keys.items()
+             if not glossy and key.lower() in ("map_ks", "map_ns")]
+    if not said:
+        return material, ""
+    if maps and not np.all(placed):
+        said.append(f"on {int(placed.sum()):,} of its {len(placed):,} triangles (the others "
+                    f"have no vt and take {' and '.join(maps)} alone)")
     return material, ", textured: " + "; ".join(said)
+
+
+def map_words(what, read, mtl_file, material):
+    """What a map that is applied was read as: its file, its texels, what it multiplies
+    (for map_Ns, the alphas it gives over its texels)."""
+    texture, written, options = read
+    found = "" if texture.file == mtl_file.parent / written else (
+        f", found as {texture.file.name} beside {mtl_file.name}")
+    text = f"map_{what} {written} ({texture.describe()}{found})"
+    if what == "Ks":
+        text += ": Ks times it"
+    elif what == "Ns":
+        least, largest = roughness_range(material)
+        text += (f": Ns times its luminance, GGX alpha {least:.4g} to {largest:.4g} over "
+                 "its texels")
+    return text + (f" (options left out: {' '.join(options)})" if options else "")
 
 
 def obj_materials(path, entry, obj_file, mesh):
