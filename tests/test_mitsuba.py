@@ -7,6 +7,7 @@ converted Cornell box as it renders its own ``mi.cornell_box()`` is checked by
 ``python benchmarks/compare_mitsuba.py --check-conversion``, where Mitsuba is installed.)
 """
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +16,7 @@ import pytest
 from photonmap import load_scene
 from photonmap.measure import mitsuba
 from photonmap.scene import Material
+from photonmap.scene.texture import Texture
 
 DATA = Path(__file__).parent / "data"
 
@@ -148,3 +150,37 @@ def test_a_texture_mitsuba_cannot_scale_is_refused():
     scene = load_scene(DATA / "plane-texture.toml")          # diffuse 0.9 times the image
     with pytest.raises(ValueError, match="'checker'.*only on a diffuse material of Kd 1"):
         mitsuba.bsdf_dict(scene.materials[0])
+
+
+def test_a_mapped_glossy_lobe_is_a_blend_of_kd_and_a_lobe_of_the_image():
+    # glossy-floor.obj's material: Kd 0.4 and a grey Ks 0.5 with map_Ks T: the blend of
+    # weight 0.5 of a diffuse of Kd / (1 - 0.5) and a GGX lobe whose reflectance is a
+    # bitmap of T, so that f = Kd / pi + 0.5 T f_GGX; its mesh carries (u, 1 - v)
+    scene = load_scene(DATA / "obj" / "glossy-floor.toml")
+    (mapped,) = [group for group in mitsuba.mesh_arrays(scene) if group[3] is not None]
+    chosen, _, _, texcoords, faces = mapped
+    rows = np.flatnonzero(scene.glossy_textured)
+    np.testing.assert_allclose(texcoords[faces][..., 1], 1.0 - scene.texture_uv[rows][..., 1])
+    assert mitsuba.bsdf_dict(chosen) == {
+        "type": "blendbsdf", "weight": 0.5,
+        "bsdf_0": {"type": "twosided", "bsdf": {"type": "diffuse", "reflectance": {
+            "type": "rgb", "value": [0.8, 0.8, 0.8]}}},
+        "bsdf_1": {"type": "twosided", "bsdf": {
+            "type": "roughconductor", "distribution": "ggx",
+            "alpha": float(np.sqrt(2.0 / 302.0)), "material": "none",
+            "specular_reflectance": {"type": "bitmap",
+                                     "filename": str(chosen.glossy_texture.file)}}}}
+
+
+@pytest.mark.parametrize("maps", [
+    dict(glossy=[0.5, 0.4, 0.3]),                      # a coloured Ks: no constant to scale
+    dict(exponent_texture=True),                       # map_Ns: alpha interpolated in alpha
+    dict(texture=True),                                # map_Kd beside it
+])
+def test_a_glossy_map_mitsuba_cannot_take_is_refused(maps):
+    image = Texture(DATA / "textures" / "ks-checker.png", np.ones((2, 2, 3), np.float32))
+    chosen = material(diffuse=0.3, glossy=maps.pop("glossy", 0.5), roughness=0.2)
+    chosen = replace(chosen, glossy_texture=image,
+                     **{key: image for key in maps})
+    with pytest.raises(ValueError, match="'test'.*only as a map_Ks on a grey Ks"):
+        mitsuba.bsdf_dict(chosen)

@@ -20,6 +20,16 @@ The conversion, term by term:
   has no texture that multiplies by a constant, so a textured material with another
   ``Kd``, with a mirror, glass or glossy part, or with triangles that lack texture
   coordinates raises ValueError.
+- **A glossy lobe's maps**: a glossy material whose ``Ks`` is grey (one value g in the
+  three channels) with a ``map_Ks`` image T (a TOML ``glossy_texture``) is the
+  ``blendbsdf`` of weight g of a two-sided ``diffuse`` of reflectance Kd / (1 - g) and a
+  two-sided ``roughconductor`` whose ``specular_reflectance`` is a ``bitmap`` of T, so
+  that f = Kd / pi + g T f_GGX (Kd / (1 - g) <= 1, since Kd + Ks <= 1). Mitsuba can take
+  a texture for ``alpha`` too, but it interpolates alpha between texel centres, where
+  photonmap interpolates Ns, the MTL's own quantity, and takes alpha from it
+  (``scene.texture.glossy_lobe``): the two agree only at texel centres and where the
+  four texels around a point are equal, so a ``map_Ns`` is not converted. A coloured Ks
+  with a map, a map_Ks with a map_Kd, and a map_Ns raise ValueError.
 - **Materials**: ``rho_d`` a Lambertian ``diffuse`` made two-sided (``twosided``), as
   photonmap's diffuse surfaces are; ``rho_s`` a perfect mirror (``conductor`` with
   ``material = "none"``: Fresnel reflectance 1) scaled by ``rho_s``; ``rho_t`` a smooth
@@ -83,6 +93,8 @@ def bsdf_dict(material):
     A material that reflects nothing is a black diffuse surface. ValueError if the parts
     differ in colour (see the module's docstring).
     """
+    if material.glossy_texture is not None or material.exponent_texture is not None:
+        return textured_glossy(material)
     if material.texture is not None:
         return textured_diffuse(material)
     parts = []                                   # (weight, reflectance, dict maker)
@@ -128,6 +140,26 @@ def textured_diffuse(material):
         "type": "bitmap", "filename": str(material.texture.file)}}}
 
 
+def textured_glossy(material):
+    """The BSDF of a glossy material with a map_Ks (plain dict): a blend of weight g
+    (its grey Ks) of Kd / (1 - g) and a GGX lobe whose reflectance is the image; ValueError
+    for what does not convert (see the module's docstring)."""
+    g = float(material.glossy[0])
+    if (material.exponent_texture is not None or material.texture is not None
+            or not np.all(material.glossy == g) or not material.glossy_texture.srgb):
+        raise ValueError(f"material {material.name!r}: a glossy lobe's map converts to "
+                         "Mitsuba only as a map_Ks on a grey Ks, without map_Kd or map_Ns "
+                         "(photonmap/measure/mitsuba.py)")
+    lobe = {"type": "twosided", "bsdf": {
+        "type": "roughconductor", "distribution": "ggx", "alpha": float(material.roughness),
+        "material": "none", "specular_reflectance": {
+            "type": "bitmap", "filename": str(material.glossy_texture.file)}}}
+    if g == 1.0:
+        return lobe                  # Kd + Ks <= 1: no diffuse part
+    return {"type": "blendbsdf", "weight": g,
+            "bsdf_0": diffuse_part(material.diffuse / (1.0 - g), material), "bsdf_1": lobe}
+
+
 def diffuse_part(reflectance, material):
     return {"type": "twosided", "bsdf": {"type": "diffuse", "reflectance": rgb(reflectance)}}
 
@@ -166,7 +198,8 @@ def mesh_arrays(scene):
     positions : (3 t, 3) float32, the vertices of its t triangles in order [m]
     normals : (3 t, 3) float32, their shading normals
     texcoords : (3 t, 2) float32, their texture coordinates in Mitsuba's convention,
-        ``(u, 1 - v)``, for a textured material; None for the others
+        ``(u, 1 - v)``, for a textured material (or a glossy lobe with a map); None for
+        the others
     faces : (t, 3) uint32, ``[[0, 1, 2], [3, 4, 5], ...]``
     """
     groups = []
@@ -178,8 +211,9 @@ def mesh_arrays(scene):
         normals = scene.vertex_normals[rows].reshape(-1, 3).astype(np.float32)
         faces = np.arange(3 * len(rows), dtype=np.uint32).reshape(-1, 3)
         texcoords = None
-        if material.texture is not None:
-            if scene.textured is None or not np.all(scene.textured[rows]):
+        if material.texture is not None or material.glossy_texture is not None:
+            mapped = scene.textured if material.texture is not None else scene.glossy_textured
+            if mapped is None or not np.all(mapped[rows]):
                 raise ValueError(f"material {material.name!r}: some of its triangles have "
                                  "no texture coordinates (photonmap/measure/mitsuba.py)")
             texcoords = scene.texture_uv[rows].reshape(-1, 2) * [1.0, -1.0] + [0.0, 1.0]
