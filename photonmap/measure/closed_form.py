@@ -13,7 +13,10 @@ an answer on paper, so a method's error on them is its error, not the reference'
   the exact answer for that polyhedron lies in.
 - ``plane-point``: a diffuse plane under a point light, ``E = I cos(theta) / d^2``
   (:func:`point_light_irradiance`). On a textured plane (``tests/data/plane-texture.toml``)
-  the reflectance is the texture's at each point: ``L = rho(u, v) E / pi``.
+  the reflectance is the texture's at each point: ``L = rho(u, v) E / pi``. On a glossy
+  plane (beyond the lecture, ``tests/data/plane-glossy.toml``) a point light adds its
+  reflection in the lobe, ``rho_g(u, v) f_GGX(w_i, w_o) E``, the lobe's reflectance the
+  glossy texture's at each point (:func:`floor_glossy_radiance`).
 - ``plane-square``: a diffuse plane under a square light of radiance L, irradiance by
   Lambert's formula for polygons, ``E = (L / 2) sum_i Theta_i (n . Gamma_i)``
   (:func:`polygon_irradiance`); under the centre of a square of side 1 at height 1,
@@ -29,6 +32,7 @@ no closed-form image.
 
 import numpy as np
 
+from ..glossy import glossy_reflectance
 from ..support.sampling import dot, normalize
 from ..scene import AreaLight
 
@@ -194,7 +198,8 @@ def plane_image(scene, width, height, quadrature=PIXEL_QUADRATURE):
 
 def plane_radiance(scene, width, height, quadrature=PIXEL_QUADRATURE):
     """``(rho / pi) E(x)`` at ``quadrature`` x ``quadrature`` midpoints of each pixel of a
-    scene whose one lit surface is the diffuse shape "floor".
+    scene whose one lit surface is the diffuse shape "floor" (plus its point lights'
+    reflection in its lobe where it is glossy: :func:`floor_glossy_radiance`).
 
     The midpoints are spread evenly over the pixel in the film plane (the camera's
     samples are uniform there): ``E`` sums :func:`point_light_irradiance` over the point lights and
@@ -244,6 +249,8 @@ def plane_radiance(scene, width, height, quadrature=PIXEL_QUADRATURE):
             irradiance += point_light_irradiance(position, normal, light.position,
                                                  light.intensity)
     radiance = floor_reflectance(scene, floor, position) / np.pi * irradiance
+    if np.any(scene.materials[floor.material].glossy > 0):
+        radiance += floor_glossy_radiance(scene, floor, position, -direction, normal)
     return radiance.reshape(height, width, quadrature * quadrature, 3)
 
 
@@ -260,6 +267,35 @@ def floor_reflectance(scene, floor, position):
     rho = np.broadcast_to(material.diffuse, position.shape)
     if material.texture is None or scene.textured is None:
         return rho
+    return rho * material.texture.lookup(floor_uv(scene, floor, position))
+
+
+def floor_glossy_radiance(scene, floor, position, outgoing, normal):
+    """``rho_g(u, v) f_GGX(w_i, w_o) E`` (n, 3) at points on the rectangle ``floor`` seen
+    from ``outgoing`` (n, 3), unit w_o, of its unit ``normal`` (n, 3): the point lights'
+    reflection in its glossy lobe (beyond the lecture: photonmap/glossy.py), rho_g its
+    material's glossy times its glossy texture T(u, v) if it has one. ValueError for an
+    area light (its reflection in the lobe is an integral over the light) or a map of
+    the lobe's exponent."""
+    material = scene.materials[floor.material]
+    if scene.area_lights or material.exponent_texture is not None:
+        raise ValueError(f"{scene.name}: a glossy floor has a closed form under point "
+                         "lights and without map_Ns only")
+    rho_g = np.broadcast_to(material.glossy, position.shape)
+    if material.glossy_texture is not None:
+        rho_g = rho_g * material.glossy_texture.lookup(floor_uv(scene, floor, position))
+    radiance = np.zeros(position.shape)
+    for light in scene.point_lights:
+        incident = normalize(light.position[None, :] - position)
+        f, _ = glossy_reflectance(outgoing, incident, normal, material.roughness)
+        radiance += f[:, None] * point_light_irradiance(position, normal, light.position,
+                                                        light.intensity)
+    return rho_g * radiance
+
+
+def floor_uv(scene, floor, position):
+    """The texture coordinates (n, 2) of points on the rectangle ``floor`` (a Shape of
+    two triangles), by projection on its edges (see :func:`floor_reflectance`)."""
     corners = np.concatenate([scene.triangles[floor.start], scene.triangles[floor.start + 1,
                                                                            2:]])  # c0..c3
     corner_uv = np.concatenate([scene.texture_uv[floor.start],
@@ -268,9 +304,8 @@ def floor_reflectance(scene, floor, position):
     along_t = corners[3] - corners[0]
     s = (position - corners[0]) @ along_s / (along_s @ along_s)
     t = (position - corners[0]) @ along_t / (along_t @ along_t)
-    uv = (corner_uv[0] + s[:, None] * (corner_uv[1] - corner_uv[0])
-          + t[:, None] * (corner_uv[3] - corner_uv[0]))
-    return rho * material.texture.lookup(uv)
+    return (corner_uv[0] + s[:, None] * (corner_uv[1] - corner_uv[0])
+            + t[:, None] * (corner_uv[3] - corner_uv[0]))
 
 
 EXACT_IMAGES = {"furnace": furnace_image, "plane-point": plane_image,

@@ -19,6 +19,14 @@
 - ``obj/textured-box-flat.toml``: ``obj/textured-box.toml`` (written by hand) with the
   OBJ's faces given one flat colour instead, the texture's mean (the mean of its linear
   texels): the untextured twin whose error the textured scene's is held to.
+- ``textures/ks-checker.png``: 8 x 8 texels, 8-bit sRGB, a checker of 2 x 2 texel blocks,
+  the sRGB bytes (255, 235, 200) and (70, 70, 110): a glossy lobe's map (map_Ks, a TOML
+  ``glossy_texture``), bright blocks of T about (1, 0.83, 0.58) and dark ones about
+  (0.061, 0.061, 0.16).
+- ``obj/glossy-floor.obj`` and ``.mtl``: the floor of ``scenes/cornell.toml`` as one quad
+  with ``vt`` from 0 to 2 each way (the map repeats twice), of one material ``polished``:
+  ``Kd 0.4``, a glossy ``Ks 0.5`` (``illum 2``, ``Ns 300``: GGX alpha 0.0814) and
+  ``map_Ks ../textures/ks-checker.png``.
 """
 
 from pathlib import Path
@@ -31,6 +39,8 @@ from photonmap.scene.texture import read_texture
 
 HERE = Path(__file__).resolve().parent
 WIDTH, HEIGHT = 16, 8
+KS_SIZE, KS_BLOCK = 8, 2
+KS_BRIGHT, KS_DARK = (255, 235, 200), (70, 70, 110)
 
 
 def checker_bytes():
@@ -41,6 +51,31 @@ def checker_bytes():
     green = np.broadcast_to(220 - 30 * row, (HEIGHT, WIDTH))
     blue = np.where((column // 4 + row // 4) % 2 == 0, 180, 8)
     return np.stack([red, green, blue], axis=2).astype(np.uint8)
+
+
+def ks_checker_bytes():
+    """(8, 8, 3) uint8, the sRGB bytes of textures/ks-checker.png."""
+    index = np.arange(KS_SIZE) // KS_BLOCK
+    bright = (index[:, None] + index[None, :]) % 2 == 0
+    return np.where(bright[:, :, None], KS_BRIGHT, KS_DARK).astype(np.uint8)
+
+
+def write_glossy_floor(cornell):
+    """obj/glossy-floor.obj and .mtl: cornell.toml's floor, glossy, with map_Ks."""
+    Image.fromarray(ks_checker_bytes()).save(HERE / "textures" / "ks-checker.png")
+    (quad,) = quads_of(cornell, "floor")
+    uv = 2.0 * np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    lines = ["# The floor of scenes/cornell.toml, glossy, with a map of its Ks",
+             "# (tests/data/write_textured_scenes.py)", "mtllib glossy-floor.mtl", "",
+             "g floor", "usemtl polished"]
+    lines += ["v " + " ".join(repr(float(c)) for c in corner) for corner in quad]
+    lines += ["vt " + " ".join(repr(float(c)) for c in corner) for corner in uv]
+    lines += ["f 1/1 2/2 3/3 4/4", ""]
+    (HERE / "obj" / "glossy-floor.obj").write_text("\n".join(lines))
+    (HERE / "obj" / "glossy-floor.mtl").write_text(
+        "# A glossy floor whose Ks is mapped (tests/data/write_textured_scenes.py)\n"
+        "newmtl polished\nKd 0.4 0.4 0.4\nKs 0.5 0.5 0.5\nNs 300\nillum 2\n"
+        "map_Ks ../textures/ks-checker.png\n")
 
 
 def quads_of(scene, name):
@@ -78,6 +113,7 @@ def main():
         "# One textured material (tests/data/write_textured_scenes.py)\n"
         "newmtl checker\nKd 1 1 1\nillum 1\nmap_Kd ../textures/checker.png\n")
     write_flat_twin()
+    write_glossy_floor(cornell)
 
 
 def write_flat_twin():
