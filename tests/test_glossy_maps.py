@@ -223,3 +223,34 @@ def test_the_path_tracer_sees_the_glossy_plane_within_its_standard_errors():
                       <= 3.0 * error)
     z = (result.image - exact) / result.standard_error
     assert np.mean(np.abs(z) > stats.t.isf(0.009 / 2, REPLICATES - 1)) < 0.02
+
+
+# A glossy map_Ks against Mitsuba 3 reading the same files (tests/data/obj/README.md)
+
+def mitsuba_reference(path, size):
+    """A 128x128 Mitsuba reference at size x size (block means), and the pixels that see
+    the light."""
+    reference = np.load(path).astype(np.float64)
+    factor = reference.shape[0] // size
+    blocks = reference.reshape(size, factor, size, factor, 3)
+    return blocks.mean(axis=(1, 3)), blocks.max(axis=(1, 3, 4)) > 2.0
+
+
+def test_a_floor_with_map_ks_against_mitsuba_reading_the_same_files():
+    # glossy-floor.obj, its MTL and ks-checker.png as Mitsuba 3 reads them itself (its
+    # OBJ reader, a bitmap for the lobe's reflectance), against photonmap at 32x32, 50k
+    # photons, 8 spp, final gathering of 16 rays at 2 of them (the settings of the other
+    # Mitsuba checks). Over seeds 1-8, away from the pixels that see the light: relative
+    # MSE 0.0071-0.0081, channel means 0.990-1.006 of Mitsuba's; the diffuse Cornell box
+    # at the same settings and seeds 0.0081-0.0095. The floor with its Ks unmapped
+    # (seed 3): 0.0122, and means 1.07 of Mitsuba's. Bounds: the diffuse box's largest,
+    # 0.0095, and 2.5% on the means.
+    scene = load_scene(DATA / "obj" / "glossy-floor.toml")
+    reference, light = mitsuba_reference(DATA / "obj" / "glossy-floor-mitsuba.npy", 32)
+    result = render(scene, RenderSettings.for_scene(scene, photons=50_000, spp=8,
+                                                    gather_spp=2, gather_rays=16, width=32,
+                                                    height=32, seed=3, workers=1))
+    image = result.image.astype(np.float64)
+    assert relative_mse(image[~light], reference[~light]) < 0.0095
+    ratio = image[~light].mean(axis=0) / reference[~light].mean(axis=0)
+    assert np.all(np.abs(ratio - 1) < 0.025), ratio

@@ -17,7 +17,11 @@ The textured scenes (``MITSUBA_READS_THE_OBJ``) are not converted whole: the tex
 is read by Mitsuba's own OBJ reader and its ``map_Kd`` image by Mitsuba's ``bitmap``
 texture (``twosided`` ``diffuse``, flat normals), so the texture coordinates, their v
 direction, the sRGB decoding and the bilinear wrapping look-up are Mitsuba's, not
-photonmap's; the rest of the scene is converted as above.
+photonmap's; the rest of the scene is converted as above. A glossy MTL material with a
+``map_Ks`` (``glossy-floor``) is written here from its MTL keys, not from photonmap's
+reading: a ``blendbsdf`` of weight Ks (grey) of a two-sided ``diffuse`` of Kd / (1 - Ks)
+and a two-sided GGX ``roughconductor`` of alpha sqrt(2 / (Ns + 2)) whose reflectance is a
+``bitmap`` of the map, so that f = Kd / pi + Ks T f_GGX.
 """
 
 import argparse
@@ -40,12 +44,15 @@ REFERENCES = {   # name: (scene, file written, width, height)
                     DATA / "obj" / "cornell_box-mitsuba.npy", 128, 128),
     "cornell-spheres": ("cornell-spheres", DATA / "cornell-spheres-128.npy", 128, 128),
     "cornell-glossy": (DATA / "cornell-glossy.toml", DATA / "cornell-glossy-128.npy", 128, 128),
+    "cornell-materials": ("cornell-materials", DATA / "cornell-materials-128.npy", 128, 128),
     "textured-box": (DATA / "obj" / "textured-box.toml",
                      DATA / "obj" / "textured-box-mitsuba.npy", 128, 128),
     "textured-box-flat": (DATA / "obj" / "textured-box-flat.toml",
                           DATA / "obj" / "textured-box-flat-mitsuba.npy", 128, 128),
+    "glossy-floor": (DATA / "obj" / "glossy-floor.toml",
+                     DATA / "obj" / "glossy-floor-mitsuba.npy", 128, 128),
 }
-MITSUBA_READS_THE_OBJ = {"textured-box", "textured-box-flat"}
+MITSUBA_READS_THE_OBJ = {"textured-box", "textured-box-flat", "glossy-floor"}
 
 
 def obj_read_by_mitsuba(toml_file, width, height):
@@ -64,17 +71,42 @@ def obj_read_by_mitsuba(toml_file, width, height):
                                 height=height)
     obj_file = Path(toml_file).parent / mesh["file"]
     if "material" in mesh:
-        reflectance = mitsuba.rgb(data["materials"][mesh["material"]]["diffuse"])
+        bsdf = diffuse_bsdf(mitsuba.rgb(data["materials"][mesh["material"]]["diffuse"]))
     else:
-        mtl_file = obj_file.parent / "textured-box.mtl"
+        mtl_file = obj_file.with_suffix(".mtl")
         ((name, keys),) = read_mtl(mtl_file).items()
-        assert keys["Kd"] == ["1", "1", "1"]           # the map is the reflectance itself
-        image = find_texture(mtl_file, read_map(keys["map_Kd"])[0])
-        reflectance = {"type": "bitmap", "filename": str(image)}   # bilinear, repeat, sRGB
+        bsdf = glossy_map_bsdf(mtl_file, keys) if "map_Ks" in keys else textured_bsdf(
+            mtl_file, keys)
     result["mesh-obj"] = {"type": "obj", "filename": str(obj_file), "face_normals": True,
-                          "bsdf": {"type": "twosided", "bsdf": {
-                              "type": "diffuse", "reflectance": reflectance}}}
+                          "bsdf": bsdf}
     return result
+
+
+def diffuse_bsdf(reflectance):
+    return {"type": "twosided", "bsdf": {"type": "diffuse", "reflectance": reflectance}}
+
+
+def textured_bsdf(mtl_file, keys):
+    """A map_Kd material of Kd 1: the map is the reflectance itself."""
+    assert keys["Kd"] == ["1", "1", "1"]
+    image = find_texture(mtl_file, read_map(keys["map_Kd"])[0])
+    return diffuse_bsdf({"type": "bitmap", "filename": str(image)})   # bilinear, repeat, sRGB
+
+
+def glossy_map_bsdf(mtl_file, keys):
+    """Kd and a grey Ks with map_Ks (illum 2, Ns): f = Kd / pi + Ks T f_GGX."""
+    assert keys["illum"] == ["2"] and "map_Kd" not in keys and "map_Ns" not in keys
+    ks = {float(k) for k in keys["Ks"]}
+    assert len(ks) == 1                                # one grey: the blend's weight
+    (ks,) = ks
+    kd = [float(k) / (1.0 - ks) for k in keys["Kd"]]
+    alpha = float(np.sqrt(2.0 / (float(keys["Ns"][0]) + 2.0)))
+    image = find_texture(mtl_file, read_map(keys["map_Ks"])[0])
+    lobe = {"type": "twosided", "bsdf": {
+        "type": "roughconductor", "distribution": "ggx", "alpha": alpha, "material": "none",
+        "specular_reflectance": {"type": "bitmap", "filename": str(image)}}}
+    return {"type": "blendbsdf", "weight": ks, "bsdf_0": diffuse_bsdf(mitsuba.rgb(kd)),
+            "bsdf_1": lobe}
 
 
 def main():
