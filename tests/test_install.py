@@ -48,6 +48,7 @@ def test_every_file_a_scene_reads_is_package_data():
         needed += [str(Path(shape).relative_to(SCENE_DIR)) for shape in mesh_files(name)]
         assert scene.triangles.size                         # it loads from the package
     assert len(needed) > len(list_scenes())                 # the meshes are among them
+    assert "textures/tiles.png" in needed                   # and the textures
     for file in needed:
         assert any(fnmatch.fnmatch(file, pattern) for pattern in patterns), file
     data = table["package-data"]["photonmap.data"]
@@ -56,10 +57,14 @@ def test_every_file_a_scene_reads_is_package_data():
 
 
 def mesh_files(name):
-    """The mesh files (and their MTL files) a scene of the package reads."""
+    """The mesh files (and their MTL files) and the texture images a scene of the package
+    reads."""
     with open(SCENE_DIR / f"{name}.toml", "rb") as file:
-        shapes = tomllib.load(file).get("shapes", [])
-    files = []
+        data = tomllib.load(file)
+    shapes = data.get("shapes", [])
+    files = [(SCENE_DIR / material[key]).resolve()
+             for material in data.get("materials", {}).values()
+             for key in ("texture", "glossy_texture") if key in material]
     for shape in shapes:
         if "file" in shape:
             mesh = (SCENE_DIR / shape["file"]).resolve()
@@ -104,6 +109,12 @@ def test_a_plain_install_from_a_deleted_clone_finds_its_scenes(tmp_path):
     image = np.load(elsewhere / "cornell.npy")
     assert image.shape == (16, 16, 3) and np.all(np.isfinite(image)) and image.mean() > 0
     assert (elsewhere / "cornell.png").stat().st_size > 0
+    # A scene that reads a texture image from the package
+    printed = run([python, "-m", "photonmap", "render", "cornell-materials", "--photons",
+                   "2000", "--caustic-photons", "2000", "--spp", "1", "--size", "16x16",
+                   "--no-progress"], elsewhere)
+    assert "texture textures/tiles.png (128x128 texels, sRGB) on 2 of its 2" in printed
+    assert np.all(np.isfinite(np.load(elsewhere / "cornell-materials.npy")))
 
     # A student's step, with the checks the package ships: the skeleton is not written
     # yet; the installed reference module, given as the student's file, passes
