@@ -2,6 +2,7 @@
 
     python benchmarks/glossy.py                 # every row, 128x128, seed 1, 2 workers
     python benchmarks/glossy.py --size 64 --workers 1
+    python benchmarks/glossy.py --defaults      # how cornell-materials' defaults were chosen
 
 Each row renders one scene at its own [render] defaults (``RenderSettings.for_scene``)
 and measures the relative MSE ``mean((x - ref)^2 / (ref^2 + 0.01))`` against its Mitsuba 3
@@ -11,24 +12,37 @@ diffuse Cornell box (scenes/cornell.toml against tests/data/cornell-256.npy) is 
 with each glossy scene's settings too, so that each glossy row has the error of a diffuse
 scene at the same settings beside it. Wall seconds are the render's, with the machine's
 load printed: compare ratios, not seconds, across machines.
+
+``--defaults``: the shipped scene ``cornell-materials`` at the defaults of ``cornell``
+and at the settings around them, 128x128 (its reference's size), seeds 1 and 2, in this
+process: relative MSE against tests/data/cornell-materials-128.npy, CPU seconds, and
+their product, which a method's error at equal seconds is proportional to (as
+``benchmarks/final_gathering.py --part defaults`` chose cornell's).
 """
 
 import argparse
 import os
+import sys
 import time
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-from photonmap import RenderSettings, load_scene, render
-from photonmap.support.image import relative_mse
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from pipeline import machine  # noqa: E402
+
+from photonmap import RenderSettings, load_scene, render  # noqa: E402
+from photonmap.support.image import relative_mse  # noqa: E402
 
 DATA = Path(__file__).resolve().parent.parent / "tests" / "data"
 ROWS = {   # label: (glossy scene, its Mitsuba reference)
     "cornell-glossy": (DATA / "cornell-glossy.toml", DATA / "cornell-glossy-128.npy"),
     "CornellBox-Original": (DATA / "obj" / "CornellBox-Original.toml",
                             DATA / "obj" / "CornellBox-Original-mitsuba.npy"),
+    "glossy-floor (map_Ks)": (DATA / "obj" / "glossy-floor.toml",
+                              DATA / "obj" / "glossy-floor-mitsuba.npy"),
+    "cornell-materials": ("cornell-materials", DATA / "cornell-materials-128.npy"),
 }
 DIFFUSE = ("cornell", DATA / "cornell-256.npy")
 
@@ -53,13 +67,41 @@ def measure(scene_name, reference_path, settings, size):
             seconds)
 
 
-def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--size", type=int, default=128)
-    parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--seed", type=int, default=1)
-    arguments = parser.parse_args()
-    print(f"load average before: {', '.join(f'{x:.2f}' for x in os.getloadavg())}")
+CORNELL_DEFAULTS = dict(photons=200_000, k=100, spp=64, gather_spp=4, gather_rays=32)
+DEFAULTS_RUNS = [{}, dict(spp=32), dict(spp=128, gather_spp=8), dict(gather_rays=64),
+                 dict(gather_spp=8), dict(photons=100_000), dict(caustic_photons=100_000),
+                 dict(caustic_photons=500_000), dict(caustic_k=100),
+                 dict(caustic_photons=500_000, caustic_k=100),
+                 dict(gather_rays=64, photons=100_000), dict(gather_rays=128),
+                 dict(gather_rays=64, gather_spp=8), dict(gather_rays=128, gather_spp=2),
+                 dict(gather_rays=64, spp=32), dict(gather_rays=64, photons=100_000, spp=32)]
+
+
+def defaults(start=0):
+    scene = load_scene("cornell-materials")
+    reference = np.load(ROWS["cornell-materials"][1]).astype(np.float64)
+    size = reference.shape[0]
+    print(f"cornell-materials {size}x{size}: cornell's defaults "
+          f"({', '.join(f'{k} {v:,}' for k, v in CORNELL_DEFAULTS.items())}) and the "
+          "settings around them (seeds 1 and 2, in this process): relative MSE, CPU "
+          "seconds, their product")
+    for overrides in DEFAULTS_RUNS[start:]:
+        errors = []
+        seconds = []
+        for seed in (1, 2):
+            settings = RenderSettings.for_scene(scene, seed=seed, workers=1, width=size,
+                                                height=size,
+                                                **{**CORNELL_DEFAULTS, **overrides})
+            cpu = time.process_time()
+            image = render(scene, settings).image
+            seconds.append(time.process_time() - cpu)
+            errors.append(relative_mse(image, reference))
+        label = ", ".join(f"{k} {v:,}" for k, v in overrides.items()) or "cornell's defaults"
+        print(f"  {label:<44}{np.mean(errors):9.2e} {np.mean(seconds):6.1f} s "
+              f"{np.mean(errors) * np.mean(seconds):9.2e}", flush=True)
+
+
+def rows(arguments):
     print("| scene | settings | relative MSE | without the light's pixels | seconds |")
     print("| --- | --- | --- | --- | --- |")
     for label, (path, reference) in ROWS.items():
@@ -73,6 +115,22 @@ def main():
                                            arguments.size)
             print(f"| {name} | {described} | {error:.5f} | {away:.5f} | {seconds:.1f} |",
                   flush=True)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--size", type=int, default=128)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--defaults", action="store_true",
+                        help="how cornell-materials' defaults were chosen")
+    arguments = parser.parse_args()
+    print(f"machine: {machine()}")
+    print(f"load average before: {', '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    if arguments.defaults:
+        defaults()
+    else:
+        rows(arguments)
     print(f"load average after: {', '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
 
