@@ -187,7 +187,7 @@ def main(argv=None):
     parser.add_argument("--site", metavar="OUT", type=Path,
                         help="write the course site from the committed notebooks to OUT")
     arguments = parser.parse_args(argv)
-    sources = sorted(SOURCES.glob("[0-9][0-9]_*.py"))
+    sources = sorted(SOURCES.glob("[0-9][0-9]*_*.py"))        # 06a_eye_rays too
     if arguments.lessons:
         known = {path.stem: path for path in sources}
         unknown = [name for name in arguments.lessons if name not in known]

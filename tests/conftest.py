@@ -27,9 +27,10 @@ import pytest
 
 from photonmap.checks.runner import FileProblem, Submission
 
-STEPS = ("emit", "scatter", "store", "gather", "caustics", "direct", "sampling", "optics")
+STEPS = ("emit", "scatter", "store", "render", "specular", "gather", "caustics", "direct",
+         "sampling")
 MODULES = {step: f"photonmap.{step}" for step in STEPS}     # where each step's reference is
-MODULES.update(sampling="photonmap.support.sampling", optics="photonmap.support.optics")
+MODULES.update(sampling="photonmap.support.sampling")
 DATA = Path(__file__).parent / "data"
 
 

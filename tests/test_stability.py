@@ -7,7 +7,7 @@ where its tolerance comes from. NumPy's divide/invalid/overflow errors raise dur
 test (tests/conftest.py), so "finite" here also means "no NaN or Inf was made on the way";
 the tests of odd photon counts also turn every warning into an error.
 
-The groups, in the order of the README's table "Stiff and extreme cases":
+The groups, in the order of the table "Stiff and extreme cases" in docs/validation.md:
 
 1. high albedo (the furnace, rho = 0.9, 0.99, 0.999);
 2. zero albedo, black scenes, a light facing away;
@@ -37,7 +37,7 @@ import photonmap.commands as commands
 from photonmap.measure.closed_form import furnace_bounds, furnace_radiance
 from photonmap.support.memory import tree_node_bytes
 from photonmap.support.image import relative_mse
-from photonmap.render import RenderSettings, render
+from photonmap.render import RenderSettings, eye_rays, render
 from photonmap.scene import SCENE_DIR, load_scene, scene_from_dict
 from photonmap.support.trace import RayTracer
 
@@ -62,8 +62,8 @@ def store(impl):
 
 
 @pytest.fixture
-def optics(impl):
-    return impl("optics")
+def specular(impl):
+    return impl("specular")
 
 
 def scene_data(name):
@@ -293,7 +293,7 @@ def test_index_one_glass_vanishes_from_the_photon_map(scatter):
     # The same photons leave the light in both scenes (the same seed), and each meets the
     # floor where it would without the glass. (A photon grazing the ball's rim, where the
     # smooth normal leans past the ray, once took cos(theta_i) = 0 for total reflection:
-    # optics.dielectric_interface turns to the facet's normal there.)
+    # specular.dielectric_interface turns to the facet's normal there.)
     # Matched one to one by nearest position:
     from scipy.spatial import cKDTree
 
@@ -384,7 +384,7 @@ def test_lossless_glass_is_invisible_in_a_white_furnace(tmp_path, ior):
     assert abs(image.mean() - 2.0) < 0.03, image.mean()
     camera = scene.camera
     pixel = np.arange(camera.width * camera.height)
-    origin, direction = camera.generate_rays(pixel, np.full((len(pixel), 2), 0.5))
+    origin, direction = eye_rays(camera, pixel, np.full((len(pixel), 2), 0.5))
     hits = RayTracer(scene, workers=1).intersect(origin, direction)
     on_ball = hits.material == list(m.name for m in scene.materials).index("glass")
     assert on_ball.sum() > 30
@@ -392,29 +392,29 @@ def test_lossless_glass_is_invisible_in_a_white_furnace(tmp_path, ior):
 
 
 @pytest.mark.parametrize("ior", IORS)
-def test_fresnel_at_normal_incidence_and_reciprocity(optics, ior):
+def test_fresnel_at_normal_incidence_and_reciprocity(specular, ior):
     """F(0) = ((eta - 1) / (eta + 1))^2; F is the same seen from either side of the
     interface (F(theta_i, eta) = F(theta_t, 1/eta)), to 1e-8: near grazing
     cos_t = sqrt(1 - sin^2) carries a rounding of ~1e-16 / cos^2 (1e-4 relative at
     cos = 1e-6, where F itself is 1e-11 at eta = 1); Snell's law holds to 1e-12."""
     eta = np.full(200, ior)
-    assert np.allclose(optics.fresnel_dielectric(np.ones(1), ior),
+    assert np.allclose(specular.fresnel_dielectric(np.ones(1), ior),
                        ((ior - 1) / (ior + 1)) ** 2, rtol=1e-12, atol=1e-300)
     cos_i = np.linspace(1e-6, 1.0, 200)
     sin_i = np.sqrt(1 - cos_i**2)
     direction = np.stack([sin_i, np.zeros(200), -cos_i], axis=1)
     normal = np.tile([0.0, 0.0, 1.0], (200, 1))
-    refracted, total = optics.refract(direction, normal, eta)
+    refracted, total = specular.refract(direction, normal, eta)
     assert not np.any(total)                     # entering a denser (or equal) medium
     assert np.allclose(np.linalg.norm(refracted, axis=1), 1.0, atol=1e-12)
     assert np.allclose(np.hypot(refracted[:, 0], refracted[:, 1]) * ior, sin_i, atol=1e-12)
     cos_t = -refracted[:, 2]
-    assert np.allclose(optics.fresnel_dielectric(cos_i, eta),
-                       optics.fresnel_dielectric(cos_t, 1.0 / eta), atol=1e-8)
+    assert np.allclose(specular.fresnel_dielectric(cos_i, eta),
+                       specular.fresnel_dielectric(cos_t, 1.0 / eta), atol=1e-8)
 
 
 @pytest.mark.parametrize("ior", [1.0001, 1.33, 2.5, 4.0])
-def test_total_internal_reflection_at_and_past_the_critical_angle(optics, ior):
+def test_total_internal_reflection_at_and_past_the_critical_angle(specular, ior):
     """Leaving glass (eta = 1/ior) at sin(theta) = 1/ior: exactly at the critical angle,
     and 1e-9 and 1e-3 rad past it, F = 1 and the direction is the mirror one, unit
     length; 1e-6 rad before it, F < 1 and the refracted ray is nearly tangent."""
@@ -423,8 +423,8 @@ def test_total_internal_reflection_at_and_past_the_critical_angle(optics, ior):
     direction = np.stack([np.sin(angles), np.zeros(4), -np.cos(angles)], axis=1)
     normal = np.tile([0.0, 0.0, 1.0], (4, 1))
     eta = np.full(4, 1.0 / ior)
-    fresnel = optics.fresnel_dielectric(np.cos(angles), eta)
-    refracted, total = optics.refract(direction, normal, eta)
+    fresnel = specular.fresnel_dielectric(np.cos(angles), eta)
+    refracted, total = specular.refract(direction, normal, eta)
     assert np.all(np.isfinite(fresnel)) and np.all(np.isfinite(refracted))
     assert np.allclose(np.linalg.norm(refracted, axis=1), 1.0, atol=1e-12)
     mirror = direction * [1, 1, -1]
@@ -437,7 +437,7 @@ def test_total_internal_reflection_at_and_past_the_critical_angle(optics, ior):
 
 
 @pytest.mark.parametrize("ior", IORS)
-def test_grazing_incidence(optics, ior):
+def test_grazing_incidence(specular, ior):
     """cos(theta) = 0 exactly, 1e-300, 1e-12 and 1e-6, from either side. Every F is
     finite and in [0, 1], every direction finite and unit length. F(0) = 1. Entering
     (eta > 1) F tends to 1 as F ~ 1 - 2 cos (1 + eta^2) / sqrt(eta^2 - 1) (the first
@@ -448,7 +448,7 @@ def test_grazing_incidence(optics, ior):
     direction, along the surface)."""
     cos_i = np.array([0.0, 1e-300, 1e-12, 1e-6])
     for eta in (ior, 1.0 / ior):
-        fresnel = optics.fresnel_dielectric(cos_i, np.full(4, eta))
+        fresnel = specular.fresnel_dielectric(cos_i, np.full(4, eta))
         assert np.all(np.isfinite(fresnel)) and np.all((fresnel >= 0) & (fresnel <= 1))
         assert fresnel[0] == 1.0
         if eta > 1.0:
@@ -460,7 +460,7 @@ def test_grazing_incidence(optics, ior):
             assert fresnel[3] < 1e-9 and np.all(fresnel[1:3] == 1.0)
         sin_i = np.sqrt(1 - cos_i**2)
         direction = np.stack([sin_i, np.zeros(4), -cos_i], axis=1)
-        refracted, _ = optics.refract(direction, np.tile([0.0, 0, 1], (4, 1)),
+        refracted, _ = specular.refract(direction, np.tile([0.0, 0, 1], (4, 1)),
                                       np.full(4, eta))
         assert np.all(np.isfinite(refracted))
         assert np.allclose(np.linalg.norm(refracted, axis=1), 1.0, atol=1e-12)
@@ -534,8 +534,8 @@ def test_tiny_area_light_tends_to_a_point_lambertian_emitter():
     grid = (np.arange(8) + 0.5) / 8
     jitter = np.stack(np.meshgrid(grid, grid), axis=-1).reshape(-1, 2)     # (64, 2)
     pixel = np.repeat(np.arange(camera.width * camera.height), len(jitter))
-    origin, direction = camera.generate_rays(pixel, np.tile(jitter, (camera.width
-                                                                     * camera.height, 1)))
+    origin, direction = eye_rays(camera, pixel, np.tile(jitter, (camera.width
+                                                                 * camera.height, 1)))
     floor = origin - (origin[:, 1] / direction[:, 1])[:, None] * direction
     d2 = np.sum((floor - [0, 1, 0]) ** 2, axis=1)
     h = 1.0
@@ -599,8 +599,9 @@ def test_k_larger_than_the_number_of_photons(gather, store):
 
 def test_all_photons_at_one_point(gather, store):
     """500 photons on one point. At that point the k-th distance is 0: the radius floor
-    (1e-4 max_radius) keeps E = total / (pi floor^2) finite; at 0.01 from it, the disc
-    reaches the pile and E = total / (pi 0.01^2); beyond max_radius, 0."""
+    (1e-4 max_radius) keeps E = 50 dPhi / (pi floor^2) finite; at 0.01 from it, the disc
+    reaches the pile and its k-th photon, which sets r, is left out: E = 49 dPhi /
+    (pi 0.01^2); beyond max_radius, 0."""
     photon_map = point_map(store, np.tile([0.3, 0.0, 0.2], (500, 1)))
     query = np.array([[0.3, 0, 0.2], [0.31, 0, 0.2], [0.9, 0, 0.2]])
     normal = np.tile([0.0, 1, 0], (3, 1))
@@ -611,10 +612,12 @@ def test_all_photons_at_one_point(gather, store):
                                                         max_radius=0.1)
     assert np.all(np.isfinite(irradiance))
     assert irradiance[0, 0] == pytest.approx(50 * 1e-3 / (np.pi * (1e-5) ** 2), rel=1e-6)
-    assert irradiance[1, 0] == pytest.approx(50 * 1e-3 / (np.pi * 0.01**2), rel=1e-5)
+    assert irradiance[1, 0] == pytest.approx(49 * 1e-3 / (np.pi * 0.01**2), rel=1e-5)
     assert np.array_equal(irradiance[2], np.zeros(3))
-    # k = 50 of the 500 count: the estimate holds a tenth of the pile's power
-    assert irradiance[1, 0] * np.pi * radius[1] ** 2 == pytest.approx(total / 10, rel=1e-5)
+    # 49 of the 500 count (the 50th sets the radius): the estimate holds 49/500 of the
+    # pile's power
+    assert irradiance[1, 0] * np.pi * radius[1] ** 2 == pytest.approx(total * 49 / 500,
+                                                                      rel=1e-5)
 
 
 def test_one_photon_and_no_photon():

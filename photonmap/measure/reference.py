@@ -21,8 +21,8 @@ pixel filter, as the Mitsuba reference in ``tests/data/`` uses):
   again: next-event estimation has already counted that light.
 - **Specular chains are followed**: a mirror reflects and a dielectric reflects with the
   Fresnel probability F and refracts otherwise, as the photons do
-  (``optics.mirror_direction``, ``scatter.dielectric_bounce``), and a refracted eye ray's
-  radiance takes the factor 1/eta^2 (``optics.radiance_scale``): eye rays carry
+  (``specular.mirror_direction``, ``scatter.dielectric_bounce``), and a refracted eye ray's
+  radiance takes the factor 1/eta^2 (``specular.radiance_scale``): eye rays carry
   radiance, not flux.
 - **Russian roulette** picks the next bounce at every hit from the third on
   (:data:`ROULETTE_FROM`), with Jensen's probabilities P_x = max(rho_x * beta) / max(beta)
@@ -71,6 +71,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..glossy_passes import GlossyLobe, light_area_of_triangles
+from ..render import eye_rays
 from ..support.image import check_finite
 from ..support.sampling import dot, take
 from ..support.parallel import PassContext, open_workers, worker_count
@@ -156,7 +157,7 @@ def trace_paths(scene, tracer, camera, pixel, materials, samples, *, rng,
     """
     n = len(pixel)
     radiance = np.zeros((n, 3))
-    origin, direction = camera.generate_rays(pixel, samples[:, 0:2])
+    origin, direction = eye_rays(camera, pixel, samples[:, 0:2])
     path = np.arange(n)                        # the sample each live path belongs to
     throughput = np.ones((n, 3))               # beta, the path's weight
     after_specular = np.ones(n, dtype=bool)    # the camera counts as specular
