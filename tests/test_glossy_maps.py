@@ -118,6 +118,39 @@ def test_maps_of_a_lobe_that_is_not_there_are_left_out_and_said(tmp_path):
                for note in scene.notes), scene.notes
 
 
+def test_a_bare_obj_with_every_kind_of_map_says_each_one_read_and_left_out(tmp_path):
+    # A bare OBJ as users download it: a glossy floor with map_Kd (with an option),
+    # map_Ks, map_Ns, map_Bump and map_d, and a matte wall with map_Kd, a map_Ks it has no
+    # lobe for, bump, map_Ka and disp. Alphas by hand: sqrt(2 / 102) = 0.14; map_Ns's raw
+    # luminances 0.9283 and 0.2858 of ks-checker.png's bytes give Ns 92.83 and 28.58,
+    # alpha 0.1452 and 0.2557.
+    for name in ("checker.png", "ks-checker.png"):
+        (tmp_path / name).write_bytes((DATA / "textures" / name).read_bytes())
+    (tmp_path / "bare.mtl").write_text(
+        "newmtl floor\nKd 0.5 0.5 0.5\nKs 0.4 0.4 0.4\nNs 100\nillum 2\n"
+        "map_Kd -s 2 2 1 checker.png\nmap_Ks ks-checker.png\nmap_Ns ks-checker.png\n"
+        "map_Bump -bm 0.5 checker.png\nmap_d checker.png\n"
+        "newmtl wall\nKd 1 1 1\nKa 0.1 0.1 0.1\nmap_Kd checker.png\nmap_Ks ks-checker.png\n"
+        "bump checker.png\nmap_Ka checker.png\ndisp checker.png\n")
+    (tmp_path / "bare.obj").write_text(
+        "mtllib bare.mtl\nv -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\nv -1 0 -1.5\n"
+        "v 1 0 -1.5\nv 1 2 -1.5\nv -1 2 -1.5\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n"
+        "usemtl floor\nf 1/1 2/2 3/3 4/4\nusemtl wall\nf 5/1 6/2 7/3 8/4\n")
+    scene = load_scene(tmp_path / "bare.obj")
+    assert ("shapes[0] (bare): bare/floor: 2 triangles, diffuse + glossy (GGX alpha 0.14 "
+            "from Ns 100 in bare.mtl), textured: map_Kd checker.png (16x8 texels, sRGB) "
+            "(options left out: -s); map_Ks ks-checker.png (8x8 texels, sRGB): Ks times "
+            "it; map_Ns ks-checker.png (8x8 texels, raw): Ns times its luminance, GGX alpha "
+            "0.1452 to 0.2557 over its texels (left out: map_Bump, map_d)" in scene.notes), \
+        scene.notes
+    assert ("shapes[0] (bare): bare/wall: 2 triangles, diffuse, textured: map_Kd checker.png "
+            "(16x8 texels, sRGB); map_Ks ks-checker.png left out (no glossy lobe: Ks and Ns "
+            "with illum 2) (left out: Ka, bump, map_Ka, disp)" in scene.notes), scene.notes
+    plan = make_plan(scene, RenderSettings.for_scene(scene)).lines
+    assert any(line.startswith("glossy lobes: bare/floor (alpha 0.145 to 0.256 by map_Ns; "
+                               "rho_g by map_Ks); eye rays") for line in plan), plan
+
+
 @pytest.mark.parametrize("source", ["cornell-glossy", "CornellBox-Original"])
 def test_scenes_without_maps_read_the_tables_alone(source):
     # No map: no texture arrays, hits keep no barycentrics, and the lobe at a hit is its
