@@ -17,7 +17,11 @@ load printed: compare ratios, not seconds, across machines.
 and at the settings around them, 128x128 (its reference's size), seeds 1 and 2, in this
 process: relative MSE against tests/data/cornell-materials-128.npy, CPU seconds, and
 their product, which a method's error at equal seconds is proportional to (as
-``benchmarks/final_gathering.py --part defaults`` chose cornell's).
+``benchmarks/final_gathering.py --part defaults`` chose cornell's); beside it the
+diffuse box's relative MSE at the same settings and size, the issue's measure of a
+glossy scene ("within the error of a diffuse scene at the same settings"). The
+references' own noise is in both: about 5.1e-5 for cornell-materials-128.npy, 1e-5 for
+cornell-256.npy in 2x2 blocks (tests/data/README.md).
 """
 
 import argparse
@@ -67,38 +71,48 @@ def measure(scene_name, reference_path, settings, size):
             seconds)
 
 
-CORNELL_DEFAULTS = dict(photons=200_000, k=100, spp=64, gather_spp=4, gather_rays=32)
+CORNELL_DEFAULTS = dict(photons=200_000, k=100, spp=64, gather_spp=4, gather_rays=32,
+                        caustic_photons=200_000)
 DEFAULTS_RUNS = [{}, dict(spp=32), dict(spp=128, gather_spp=8), dict(gather_rays=64),
                  dict(gather_spp=8), dict(photons=100_000), dict(caustic_photons=100_000),
-                 dict(caustic_photons=500_000), dict(caustic_k=100),
-                 dict(caustic_photons=500_000, caustic_k=100),
-                 dict(gather_rays=64, photons=100_000), dict(gather_rays=128),
-                 dict(gather_rays=64, gather_spp=8), dict(gather_rays=128, gather_spp=2),
-                 dict(gather_rays=64, spp=32), dict(gather_rays=64, photons=100_000, spp=32)]
+                 dict(caustic_photons=500_000), dict(caustic_photons=800_000),
+                 dict(caustic_k=100), dict(gather_rays=64, photons=100_000),
+                 dict(gather_rays=128), dict(gather_rays=64, gather_spp=8),
+                 dict(gather_rays=64, spp=32), dict(gather_rays=64, caustic_photons=500_000),
+                 dict(gather_rays=64, caustic_photons=800_000),
+                 dict(gather_rays=64, caustic_photons=1_600_000)]
 
 
-def defaults(start=0):
+def error_and_seconds(scene, reference, settings):
+    """(relative MSE, CPU seconds) of one render in this process."""
+    cpu = time.process_time()
+    image = render(scene, settings).image
+    return relative_mse(image, reference), time.process_time() - cpu
+
+
+def defaults():
     scene = load_scene("cornell-materials")
     reference = np.load(ROWS["cornell-materials"][1]).astype(np.float64)
     size = reference.shape[0]
+    diffuse = load_scene(DIFFUSE[0])
+    diffuse_reference, _ = reference_at(DIFFUSE[1], size)
     print(f"cornell-materials {size}x{size}: cornell's defaults "
           f"({', '.join(f'{k} {v:,}' for k, v in CORNELL_DEFAULTS.items())}) and the "
-          "settings around them (seeds 1 and 2, in this process): relative MSE, CPU "
-          "seconds, their product")
-    for overrides in DEFAULTS_RUNS[start:]:
-        errors = []
-        seconds = []
+          "settings around them (seeds 1 and 2, in this process): relative MSE against "
+          "its Mitsuba reference, CPU seconds, their product; and the diffuse box "
+          f"(cornell, against cornell-256 in 2x2 blocks) at the same settings")
+    print(f"  {'settings':<44}{'rel. MSE':>9} {'CPU s':>7} {'product':>9}  {'diffuse box':>11}")
+    for overrides in DEFAULTS_RUNS:
+        measured = []
         for seed in (1, 2):
-            settings = RenderSettings.for_scene(scene, seed=seed, workers=1, width=size,
-                                                height=size,
-                                                **{**CORNELL_DEFAULTS, **overrides})
-            cpu = time.process_time()
-            image = render(scene, settings).image
-            seconds.append(time.process_time() - cpu)
-            errors.append(relative_mse(image, reference))
+            settings = RenderSettings(seed=seed, workers=1, width=size, height=size,
+                                      **{**CORNELL_DEFAULTS, **overrides})
+            measured.append(error_and_seconds(scene, reference, settings)
+                            + error_and_seconds(diffuse, diffuse_reference, settings)[:1])
+        error, seconds, diffuse_error = np.mean(measured, axis=0)
         label = ", ".join(f"{k} {v:,}" for k, v in overrides.items()) or "cornell's defaults"
-        print(f"  {label:<44}{np.mean(errors):9.2e} {np.mean(seconds):6.1f} s "
-              f"{np.mean(errors) * np.mean(seconds):9.2e}", flush=True)
+        print(f"  {label:<44}{error:9.2e} {seconds:6.1f} s {error * seconds:9.2e}  "
+              f"{diffuse_error:11.2e}", flush=True)
 
 
 def rows(arguments):
