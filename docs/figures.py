@@ -2,7 +2,7 @@
 
     python docs/figures.py hero       # cornell-vs-mitsuba.png: the README's image
     python docs/figures.py gallery    # cornell-spheres.png, -components.png, caustic-ring.png,
-                                      # pepper-shaker.png
+                                      # pepper-shaker.png, cornell-materials.png
     python docs/figures.py obj        # the archive OBJ scenes against their Mitsuba images
     python docs/figures.py hero --markdown    # the figures as a Markdown table (docs/update.py)
 
@@ -12,7 +12,8 @@ Each part renders the scenes at their defaults (``python -m photonmap render NAM
 - ``hero``: ``cornell`` beside Mitsuba 3's 8192-spp image of the same scene
   (``tests/data/cornell-256.npy``), and the render's relative MSE
   ``mean((x - ref)^2 / (ref^2 + 0.01))`` and channel means against it;
-- ``gallery``: the scenes with mirrors and glass, and the terms of ``cornell-spheres``
+- ``gallery``: the scenes with mirrors and glass, the one with a glossy floor and a
+  textured wall (``cornell-materials``), and the terms of ``cornell-spheres``
   (direct light, light seen in the mirror and through the glass, caustics, indirect
   light) side by side; the seconds each render took, on the machine it ran on;
 - ``obj``: the public OBJ scenes of ``tests/data/obj/`` at their ``.toml`` defaults
@@ -38,7 +39,7 @@ from photonmap.support.image import linear_to_srgb, relative_mse
 ROOT = Path(__file__).resolve().parent.parent
 IMAGES = ROOT / "docs" / "images"
 DATA = ROOT / "tests" / "data"
-GALLERY = ("cornell-spheres", "caustic-ring", "pepper-shaker")
+GALLERY = ("cornell-spheres", "caustic-ring", "pepper-shaker", "cornell-materials")
 # The components montage: each term of cornell-spheres and its label
 TERMS = {"direct": "direct", "specular": "mirror and glass", "caustics": "caustics",
          "indirect": "indirect"}
@@ -101,7 +102,7 @@ def hero():
 
 
 def gallery():
-    """The scenes with mirrors and glass, and cornell-spheres' terms."""
+    """The scenes with mirrors and glass, cornell-materials, and cornell-spheres' terms."""
     rows = ["| scene | size, samples per pixel | photons: global / caustic | wall seconds |",
             "| --- | --- | --- | --- |"]
     written = []
