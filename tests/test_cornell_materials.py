@@ -6,8 +6,8 @@ a diffuse scene at the same settings". Each render is held to its own Mitsuba re
 (tests/data/README.md): tests/data/cornell-materials-128.npy for this scene, and
 tests/data/cornell-256.npy, in 2x2 blocks, for the diffuse box. A relative MSE against a
 reference is the render's own error plus the reference's: about 5.1e-5 for
-cornell-materials-128 (6144 spp; two fresh runs of 768 spp lie 4.7e-4 and 4.5e-4 from
-it, their own 4.1e-4 plus 5.2e-5), and 4e-5 / 4 = 1e-5 for cornell-256 in 2x2 blocks.
+cornell-materials-128 (6144 spp, from its even and odd runs), and 4e-5 / 4 = 1e-5 for
+cornell-256 in 2x2 blocks (tests/data/README.md gives both).
 """
 
 from dataclasses import replace
