@@ -235,9 +235,12 @@ def test_mtl_keys_as_written():
         "matte": ([0.5, 0.4, 0.3], 0, 0, 1.5, 0, "diffuse"),
         "mirror": (0.1, [0.8, 0.7, 0.6], 0, 1.5, 0, "diffuse + mirror"),
         "fresnel_mirror": (0, 0.9, 0, 1.5, 0, "mirror"),
-        "clear_glass": (0, 0, [0.9, 1, 0.8], 1.33, 0, "glass"),
-        "dissolve": (0.6 * 0.25, 0, 0.75, 1.6, 0, "diffuse + glass"),   # d 0.25
-        "tr_glass": (0.5 * 0.6, 0, 0.4, 1.5, 0, "diffuse + glass"),      # Tr 0.4
+        "clear_glass": (0, 0, [0.9, 1, 0.8], 1.33, 0,
+                        "glass, index 1.33, transmission (0.9, 1, 0.8) (Tf)"),
+        "dissolve": (0.6 * 0.25, 0, 0.75, 1.6, 0,                       # d 0.25
+                     "diffuse + glass, index 1.6, transmission 0.75 (1 - d)"),
+        "tr_glass": (0.5 * 0.6, 0, 0.4, 1.5, 0,                         # Tr 0.4
+                     "diffuse + glass, index 1.5 (no Ni), transmission 0.4 (Tr)"),
         "lamp": (0.2, 0, 0, 1.5, [10, 8, 6], "diffuse + emitter"),
     }
     assert list(read) == list(expected)
@@ -251,6 +254,19 @@ def test_mtl_keys_as_written():
     assert read["matte"][2] == ["Ks (a highlight with illum 2)", "Ka", "Ns", "map_Kd"]
     assert read["tr_glass"][2] == ["bump"]
     assert not any(read[name][2] for name in ("mirror", "clear_glass", "lamp"))
+
+
+def test_dark_glass_says_its_numbers(tmp_path):
+    # McGuire's CornellBox-Sphere.mtl, rightSphere as written: illum 7 with Tf 0.1 reads
+    # as glass that passes a tenth of the light, and the reading says so and why
+    mtl = tmp_path / "sphere.mtl"
+    mtl.write_text("newmtl rightSphere\n    Ka 0.01 0.01 0.01\n    Kd 0.01 0.01 0.01\n"
+                   "    Ks 0.30 0.30 0.30\n    Tf 0.10 0.10 0.10\n    Ns 1024\n"
+                   "    Ni 2.5\n    illum 7\n")
+    keys = read_mtl(mtl)["rightSphere"]
+    material, kind, _ = mtl_material("scene.toml", "shapes[0]", "rightSphere", keys)
+    assert np.allclose(material.transmission, 0.1) and material.ior == 2.5
+    assert kind == "glass, index 2.5, transmission 0.1 (Tf)"
 
 
 def test_crlf_line_ends_read_as_lf(tmp_path):
@@ -369,9 +385,11 @@ def test_the_plan_says_what_was_read(tmp_path, capsys):
                      "read: shapes[0] (things): things/white: 2 triangles, diffuse (left "
                      "out: Ks (a highlight with illum 2), Ns, map_Kd)",
                      "things/chrome: 2 triangles, diffuse + mirror",
-                     "things/glass: 2 triangles, glass (left out: Ks (glass reflects as "
+                     "things/glass: 2 triangles, glass, index 1.33, transmission 1 (no Tf, "
+                     "d or Tr: clear) (left out: Ks (glass reflects as "
                      "Fresnel says))",
-                     "things/smoky: 2 triangles, diffuse + glass",
+                     "things/smoky: 2 triangles, diffuse + glass, index 1.5, transmission "
+                     "0.75 (1 - d)",
                      "things/lamp: 2 triangles, emitter"):
         assert expected in printed, expected
 

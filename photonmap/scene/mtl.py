@@ -53,8 +53,9 @@ def mtl_material(path, entry, name, keys):
 
     Returns
     -------
-    (Material, kind, left_out): kind is "diffuse", "mirror", "glass" or a mixture joined
-    by " + ", with "emitter" where Ke > 0; left_out lists the keys not read.
+    (Material, kind, left_out): kind is "diffuse", "mirror", "glass" (with its index and
+    transmission: :func:`glass_reading`) or a mixture joined by " + ", with "emitter"
+    where Ke > 0; left_out lists the keys not read.
     """
     written = keys
     keys = {key.lower(): value for key, value in keys.items()}
@@ -84,9 +85,26 @@ def mtl_material(path, entry, name, keys):
     material = read_material(path, f"{entry} (MTL material {name})", name, table)
     parts = [kind for kind, colour in (("diffuse", material.diffuse),
                                        ("mirror", material.specular),
-                                       ("glass", material.transmission)) if np.any(colour > 0)]
+                                       (glass_reading(keys, material), material.transmission))
+             if np.any(colour > 0)]
     parts += ["emitter"] if material.is_emissive else []
     return material, " + ".join(parts) or "black", left_out
+
+
+def glass_reading(keys, material):
+    """"glass, index 2.5, transmission 0.1 (Tf)": the numbers the glass was read with and
+    the keys they came from, so that a dark or odd glass shows why."""
+    index = f"{material.ior:g}" + ("" if "ni" in keys else " (no Ni)")
+    amount = np.unique(material.transmission)
+    amount = (f"{amount[0]:g}" if len(amount) == 1
+              else "(" + ", ".join(f"{t:g}" for t in material.transmission) + ")")
+    sources = ["Tf"] if "tf" in keys else []
+    if float(mtl_numbers(keys, "d", [1.0])[0]) < 1.0:
+        sources.append("1 - d")
+    elif float(mtl_numbers(keys, "tr", [0.0])[0]) > 0.0:
+        sources.append("Tr")
+    source = " x ".join(sources) or "no Tf, d or Tr: clear"
+    return f"glass, index {index}, transmission {amount} ({source})"
 
 
 def obj_materials(path, entry, obj_file, mesh):
