@@ -92,16 +92,16 @@ def mtl_material(path, entry, name, keys):
 
 
 def glass_reading(keys, material):
-    """"glass, index 2.5, transmission 0.1 (Tf)": the numbers the glass was read with and
-    the keys they came from, so that a dark or odd glass shows why."""
+    """What the glass was read as, and from which keys, so that a dark or odd glass shows
+    why: "glass, index 2.5, transmission 0.1 (Tf)"."""
     index = f"{material.ior:g}" + ("" if "ni" in keys else " (no Ni)")
-    amount = np.unique(material.transmission)
-    amount = (f"{amount[0]:g}" if len(amount) == 1
+    levels = np.unique(material.transmission)
+    amount = (f"{levels[0]:g}" if len(levels) == 1
               else "(" + ", ".join(f"{t:g}" for t in material.transmission) + ")")
     sources = ["Tf"] if "tf" in keys else []
-    if float(mtl_numbers(keys, "d", [1.0])[0]) < 1.0:
+    if mtl_numbers(keys, "d", [1.0])[0] < 1.0:
         sources.append("1 - d")
-    elif float(mtl_numbers(keys, "tr", [0.0])[0]) > 0.0:
+    elif mtl_numbers(keys, "tr", [0.0])[0] > 0.0:
         sources.append("Tr")
     source = " x ".join(sources) or "no Tf, d or Tr: clear"
     return f"glass, index {index}, transmission {amount} ({source})"
