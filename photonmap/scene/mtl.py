@@ -100,7 +100,7 @@ def glass_reading(keys, material):
               else "(" + ", ".join(f"{t:g}" for t in material.transmission) + ")")
     sources = ["Tf"] if "tf" in keys else []
     if mtl_numbers(keys, "d", [1.0])[0] < 1.0:
-        sources.append("1 - d")
+        sources.append("(1 - d)" if sources else "1 - d")
     elif mtl_numbers(keys, "tr", [0.0])[0] > 0.0:
         sources.append("Tr")
     source = " x ".join(sources) or "no Tf, d or Tr: clear"
