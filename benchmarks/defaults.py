@@ -66,6 +66,7 @@ from photonmap.measure.converge import block_average  # noqa: E402
 from photonmap.scene import SCENE_DIR, list_scenes  # noqa: E402
 from photonmap.scene.read import scene_from_dict  # noqa: E402
 from photonmap.support.image import relative_mse  # noqa: E402
+from scipy.ndimage import maximum_filter  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = ROOT / "tests" / "data"
@@ -111,8 +112,8 @@ SCENES = {
     "plane-point": ("plane-point", "closed form", False),
     "plane-square": ("plane-square", "closed form", False),
     "ball-lens": ("ball-lens", ("mitsuba", 16384), False),
-    "caustic-ring": ("caustic-ring", ("mitsuba", 1024), False),
-    "pepper-shaker": ("pepper-shaker", ("mitsuba", 1024), False),
+    "caustic-ring": ("caustic-ring", ("mitsuba", 1024, "caustics left out"), False),
+    "pepper-shaker": ("pepper-shaker", ("mitsuba", 1024, "caustics left out"), False),
     "CornellBox-Original": (OBJ / "CornellBox-Original.toml",
                             (OBJ / "CornellBox-Original-mitsuba.npy", 3e-5), True),
     "cornell_box": (OBJ / "cornell_box.toml", (OBJ / "cornell_box-mitsuba.npy", 5.2e-4), False),
@@ -124,6 +125,11 @@ SCENES = {
 # not a diffuse box of the shipped kind, so the bound is not asked of it.
 # cornell-archive.toml is left out: it renders cornell.toml's image bit for bit.
 MITSUBA_RUNS = 8
+RELATIVE_OFFSET = 0.01          # relative_mse's
+NOISY_PIXEL = 1e-3              # a reference pixel's own relative MSE above which it is
+MARGIN = 4                      # left out, with the pixels within MARGIN of it
+CAUSTIC_SHARE = 0.02            # so is a pixel whose caustic term is this share of it
+OFFSET_RADIANCE = 0.1           # (of its radiance + this, sqrt of relative_mse's offset)
 
 
 def fine_cornell(cache):
@@ -162,22 +168,37 @@ def load(label, cache):
 
 
 def reference(label, scene, cache):
-    """(image (h, w, 3) float64 at the scene camera's size, its own relative MSE)."""
+    """What ``label`` is measured against: (image (h, w, 3) float64 at the scene camera's
+    size, its own relative MSE, the (h, w) bool pixels measured)."""
     kind = SCENES[label][1]
     height, width = scene.camera.height, scene.camera.width
+    everywhere = np.ones((height, width), dtype=bool)
     if kind == "closed form":
-        return exact_image(scene, width, height), 0.0
+        return exact_image(scene, width, height), 0.0, everywhere
     if kind[0] == "mitsuba":
         path = cache / f"{label}-mitsuba.npy"
         if not path.exists():
             raise SystemExit(f"{label}: no reference in {cache}; run with --references")
-        noise = json.loads(path.with_suffix(".json").read_text())["noise"]
-        return np.load(path).astype(np.float64), noise
+        image = np.load(path).astype(np.float64)
+        if len(kind) == 2:
+            noise = json.loads(path.with_suffix(".json").read_text())["noise"]
+            return image, noise, everywhere
+        # A caustic of a small light is what a path tracer finds last: its pixels (where
+        # photonmap's caustic term at the scene's own table is CAUSTIC_SHARE of the
+        # reference or more) are left out, with a margin, and so is any pixel the
+        # reference's runs disagree on
+        variance = np.load(path.with_name(f"{label}-mitsuba-variance.npy"))
+        own = (variance / (image**2 + RELATIVE_OFFSET)).max(axis=2)      # (h, w)
+        caustics = np.load(cache / f"{label}-caustics.npy").max(axis=2)
+        left_out = (own > NOISY_PIXEL) | (caustics > CAUSTIC_SHARE * (image.max(axis=2)
+                                                                       + OFFSET_RADIANCE))
+        measured = ~maximum_filter(left_out, size=2 * MARGIN + 1)
+        return image, float(np.mean(own[measured])), measured
     path, noise = kind
     image = np.load(path).astype(np.float64)
     # A block mean of f x f pixels has about 1/f^2 of their noise
     factor = image.shape[0] / height
-    return block_average(image, height, width, path), noise / factor**2
+    return block_average(image, height, width, path), noise / factor**2, everywhere
 
 
 def make_references(labels, cache):
@@ -186,6 +207,13 @@ def make_references(labels, cache):
     for label in sorted(labels, key=lambda label: not SCENES[label][2]):   # boxes first
         kind = SCENES[label][1]
         path = cache / f"{label}-mitsuba.npy"
+        caustics = cache / f"{label}-caustics.npy"
+        if len(kind) == 3 and not caustics.exists():
+            # Where the caustics are: photonmap's caustic term at the scene's own table
+            result = render(load_scene(SCENES[label][0]),
+                            RenderSettings.for_scene(load_scene(SCENES[label][0]), workers=1))
+            cache.mkdir(parents=True, exist_ok=True)
+            np.save(caustics, result.components["caustics"])
         if not (isinstance(kind, tuple) and kind[0] == "mitsuba") or path.exists():
             continue
         scene = load(label, cache)
@@ -218,8 +246,9 @@ def program_defaults():
     return {name: getattr(defaults, name) for name in DIRECT}
 
 
-def measure(scene, image_reference, settings, seeds):
-    """Mean relative MSE and mean CPU seconds of renders at ``settings``, one per seed."""
+def measure(scene, image_reference, measured, settings, seeds):
+    """Mean relative MSE (over the ``measured`` pixels) and mean CPU seconds of renders at
+    ``settings``, one per seed."""
     errors, seconds = [], []
     for seed in seeds:
         chosen = RenderSettings.for_scene(scene, seed=seed, workers=1, **settings)
@@ -228,7 +257,7 @@ def measure(scene, image_reference, settings, seeds):
         seconds.append(time.process_time() - cpu)
         if not np.all(np.isfinite(image)):
             raise SystemExit(f"{scene.name}: NaN or Inf in the image at {settings}")
-        errors.append(relative_mse(image, image_reference))
+        errors.append(relative_mse(image[measured], image_reference[measured]))
     return float(np.mean(errors)), float(np.mean(seconds))
 
 
@@ -268,16 +297,19 @@ def main():
     noises = {}
     for label in arguments.scenes:
         scene = load(label, cache)
-        image_reference, noises[label] = reference(label, scene, cache)
+        image_reference, noises[label], measured = reference(label, scene, cache)
+        left_out = "" if measured.all() else (f"; {1 - measured.mean():.0%} of the pixels, "
+                                              "the caustics, left out")
         print(f"\n{label} ({len(scene.triangles):,} triangles, "
               f"{scene.camera.width}x{scene.camera.height}; reference's own relative MSE "
-              f"{noises[label]:.1e}):")
+              f"{noises[label]:.1e}{left_out}):")
         print(f"  {'':<50}{'rel. MSE':>9} {'CPU s':>6} {'product':>9}   "
               f"over the first: {'error':>6} {'s':>5} {'product':>7}")
         first = None
         for number in arguments.candidates:
             name, settings = candidates[number]
-            error, seconds = measure(scene, image_reference, settings, arguments.seeds)
+            error, seconds = measure(scene, image_reference, measured, settings,
+                                     arguments.seeds)
             table[label, number] = (error, seconds)
             first = first or (error, seconds)
             print(f"  {number:2d} {name:<47}{error:9.2e} {seconds:6.1f} {error * seconds:9.2e}"
@@ -325,24 +357,18 @@ def shipped(first_settings, seeds, cache):
     for name, _ in list_scenes():
         if name not in SCENES:
             continue
-        label = name
         scene = load_scene(name)
-        image_reference, _ = reference(label, scene, cache)
-        over_first = RenderSettings.for_scene(
-            replace(scene, render={**first_settings, **scene.render}))
-        over_defaults = RenderSettings.for_scene(scene)
-        differ = [f"{field.name} {getattr(over_first, field.name)} -> "
-                  f"{getattr(over_defaults, field.name)}" for field in fields(RenderSettings)
-                  if getattr(over_first, field.name) != getattr(over_defaults, field.name)]
+        image_reference, _, measured = reference(name, scene, cache)
+        over_first = {**first_settings, **scene.render}
         cells = []
-        for settings in (over_first, over_defaults):
-            errors, seconds = [], []
-            for seed in seeds:
-                cpu = time.process_time()
-                image = render(scene, replace(settings, seed=seed, workers=1)).image
-                seconds.append(time.process_time() - cpu)
-                errors.append(relative_mse(image, image_reference))
-            cells.append(f"{np.mean(errors):11.2e} {np.mean(seconds):6.1f} s")
+        for settings in (over_first, {}):
+            error, seconds = measure(scene, image_reference, measured, settings, seeds)
+            cells.append(f"{error:11.2e} {seconds:6.1f} s")
+        first = RenderSettings.for_scene(scene, **over_first)
+        defaults = RenderSettings.for_scene(scene)
+        differ = [f"{field.name} {getattr(first, field.name)} -> "
+                  f"{getattr(defaults, field.name)}" for field in fields(RenderSettings)
+                  if getattr(first, field.name) != getattr(defaults, field.name)]
         print(f"  {name:<18}{cells[0]:>22}{cells[1]:>24}  {'; '.join(differ) or 'none'}",
               flush=True)
 
