@@ -100,7 +100,7 @@ CANDIDATES = [
     ("64 rays, 64 spp, 2 gathering, 500k photons", dict(DIRECT, spp=64, gather_spp=2,
                                                        gather_rays=64, photons=500_000)),
 ]
-DEFAULTS_LABEL = "the program's defaults (RenderSettings)"
+DEFAULTS_LABEL = "the program's defaults (photonmap.settings.DEFAULTS)"
 
 # The scenes: label -> (how to load it, its reference, is it a diffuse box?)
 # A reference is "closed form", a path in tests/data with its own noise, or "mitsuba"
@@ -184,9 +184,9 @@ def reference(label, scene, cache):
             noise = json.loads(path.with_suffix(".json").read_text())["noise"]
             return image, noise, everywhere
         # A caustic of a small light is what a path tracer finds last: its pixels (where
-        # photonmap's caustic term at the scene's own table is CAUSTIC_SHARE of the
-        # reference or more) are left out, with a margin, and so is any pixel the
-        # reference's runs disagree on
+        # photonmap's caustic term at the scene's own table, with what is seen in mirrors
+        # and glass, is CAUSTIC_SHARE of the reference or more) are left out, with a
+        # margin, and so is any pixel the reference's runs disagree on
         variance = np.load(path.with_name(f"{label}-mitsuba-variance.npy"))
         own = (variance / (image**2 + RELATIVE_OFFSET)).max(axis=2)      # (h, w)
         caustics = np.load(cache / f"{label}-caustics.npy").max(axis=2)
@@ -209,11 +209,12 @@ def make_references(labels, cache):
         path = cache / f"{label}-mitsuba.npy"
         caustics = cache / f"{label}-caustics.npy"
         if len(kind) == 3 and not caustics.exists():
-            # Where the caustics are: photonmap's caustic term at the scene's own table
-            result = render(load_scene(SCENES[label][0]),
-                            RenderSettings.for_scene(load_scene(SCENES[label][0]), workers=1))
+            # Where the caustics are: photonmap's caustic term at the scene's own table,
+            # and all that is seen in its mirrors and glass (caustics among it)
+            scene = load_scene(SCENES[label][0])
+            result = render(scene, RenderSettings.for_scene(scene, workers=1))
             cache.mkdir(parents=True, exist_ok=True)
-            np.save(caustics, result.components["caustics"])
+            np.save(caustics, result.components["caustics"] + result.components["specular"])
         if not (isinstance(kind, tuple) and kind[0] == "mitsuba") or path.exists():
             continue
         scene = load(label, cache)
@@ -241,8 +242,9 @@ def make_references(labels, cache):
 
 
 def program_defaults():
-    """The candidate settings of RenderSettings' own defaults."""
-    defaults = RenderSettings()
+    """The candidate settings of the program's defaults: what a scene without a [render]
+    table gets."""
+    defaults = RenderSettings.for_scene(replace(load_scene("cornell"), render={}))
     return {name: getattr(defaults, name) for name in DIRECT}
 
 
@@ -286,7 +288,7 @@ def main():
     print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     print(f"seeds {arguments.seeds}, one process (workers=1); CPU seconds of render() "
           "alone; every scene without its [render] table")
-    print("candidates (the settings not given are RenderSettings' defaults; gather_spp is "
+    print("candidates (the settings not given are the program's defaults; gather_spp is "
           "the samples of a pixel that look up the maps):")
     for number, (label, settings) in enumerate(candidates):
         if number in arguments.candidates:
