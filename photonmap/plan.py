@@ -13,6 +13,7 @@ from dataclasses import dataclass, replace
 
 from .caustics import specular_targets
 from .scatter import CAUSTIC, DIRECT, INDIRECT
+from .settings import RenderSettings
 
 MODES = ("full", "photons")
 ALL_PATHS = (DIRECT, CAUSTIC, INDIRECT)
@@ -81,7 +82,8 @@ def make_plan(scene, settings):
         min_bounces = 1
     plan = Plan(global_map, map_paths, min_bounces, final_gathering, caustic_map,
                 caustics_from_global_map, scene.has_specular, not photons_only, ())
-    lines = ([f"read: {note}" for note in scene.notes]
+    lines = ([settings_line(scene, settings)]
+             + [f"read: {note}" for note in scene.notes]
              + global_map_lines(scene, settings, plan)
              + specular_lines(scene, settings, plan)
              + direct_light_lines(scene, plan))
@@ -89,6 +91,24 @@ def make_plan(scene, settings):
 
 
 # The plan's lines, each said from what the plan decided
+
+def settings_line(scene, settings):
+    """Where the settings came from: the program's defaults, the scene's [render] table,
+    and what the options given changed (the settings that differ from the scene's own)."""
+    own = RenderSettings.for_scene(scene).resolved(scene)
+    changed = []
+    for name in RenderSettings.__dataclass_fields__:
+        value = getattr(settings, name)
+        if name != "workers" and value != getattr(own, name):    # workers: same image
+            changed.append(f"{name} {value:,}" if isinstance(value, int) else f"{name} {value}")
+    table = [name for name in scene.render if name in RenderSettings.__dataclass_fields__
+             and getattr(settings, name) == getattr(own, name)]
+    line = "settings: the program's defaults"
+    if table:
+        line = (f"settings: the scene's [render] table ({', '.join(table)}), the program's "
+                "defaults for the rest")
+    return line + (f"; changed by the options: {', '.join(changed)}" if changed else "")
+
 
 def global_map_lines(scene, settings, plan):
     if not scene.has_diffuse:

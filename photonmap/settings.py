@@ -5,10 +5,23 @@ from dataclasses import dataclass, field, replace
 
 from .scatter import DEFAULT_MAX_BOUNCES
 
+# The program's defaults: what a scene renders at where its [render] table (if it has
+# one) and the options given say nothing. benchmarks/defaults.py chose them by error
+# against independent references and CPU seconds, over the shipped scenes, the public
+# OBJ files of tests/data/obj and scenes of many small triangles; its table is on
+# docs/error-vs-time.md ("The program's defaults").
+DEFAULTS = {"photons": 200_000, "spp": 64, "gather_spp": 4, "gather_rays": 32}
+
 
 @dataclass(frozen=True)
 class RenderSettings:
     """What to render and how much work to spend.
+
+    A scene's settings come from :meth:`for_scene`: the program's defaults
+    (:data:`DEFAULTS`), its ``[render]`` table over them, the options given over both.
+    The field defaults below are the plain method (the global map looked up directly at
+    16 samples per pixel), which code that builds its own settings starts from, as the
+    tests and lessons do to show one step at a time.
 
     Attributes
     ----------
@@ -60,9 +73,11 @@ class RenderSettings:
 
     @staticmethod
     def for_scene(scene, **overrides):
-        """The scene's own defaults (its ``[render]`` table) with ``overrides`` on top."""
+        """The program's defaults, the scene's own ``[render]`` table over them, and
+        ``overrides`` (those not None) over both."""
         known = set(RenderSettings.__dataclass_fields__)
-        values = {key: value for key, value in scene.render.items() if key in known}
+        values = dict(DEFAULTS)
+        values.update({key: value for key, value in scene.render.items() if key in known})
         values.update({key: value for key, value in overrides.items() if value is not None})
         return RenderSettings(**values)
 
