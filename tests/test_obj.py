@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from photonmap.__main__ import main
-from photonmap.render import RenderSettings, render
+from photonmap.render import RenderSettings, camera_frame, render
 from photonmap.scene import SceneError, face_normals, load_scene, scene_from_dict
 from photonmap.scene.mtl import mtl_material, read_mtl
 from photonmap.scene.obj import read_obj
@@ -119,7 +119,7 @@ def test_a_bare_obj_is_framed_and_lit(tmp_path):
     assert tracer.intersect(origin, direction).hit[0]
     # every corner of the bounding box is inside the field of view
     corners = np.array([[x, y, 0.0] for x in (0, 9) for y in (0, 1)])
-    forward, _, _ = scene.camera.basis()
+    forward, _, _ = camera_frame(scene.camera)
     to_corner = corners - scene.camera.position
     cosine = to_corner @ forward / np.linalg.norm(to_corner, axis=1)
     assert np.all(cosine > np.cos(np.radians(scene.camera.fov / 2)))
@@ -144,6 +144,8 @@ def test_render_takes_a_bare_obj(tmp_path, capsys):
 @pytest.mark.parametrize("mtl, reason", [
     (MTL.replace("Ks 0.85 0.85 0.85", "Ks 0.95 0.95 0.95"), "exceeds 1"),
     (MTL.replace("Ni 1.33", "Ni glassy"), "not a number"),
+    (MTL.replace("illum 2", "illum 2\nNs -5"), "Ns must lie between 0 and 1999998"),
+    (MTL.replace("illum 2", "illum 2\nNs shiny"), "Ns is not a number"),
 ])
 def test_bad_materials_are_refused_naming_the_file_and_material(tmp_path, mtl, reason):
     obj = write_obj(tmp_path / "things.obj", mtl=mtl)
@@ -196,7 +198,16 @@ def test_polygons_of_every_corner_form_are_fans_with_their_normals():
                            [tilted, up, up]])
     assert np.allclose(mesh.normals, expected_normals, atol=1e-15)
     assert mesh.normal_sources == {"flat": 9, "vn": 21}
-    assert mesh.left_out == {"vt (texture coordinates)": 3}
+    assert mesh.left_out == {}
+    # vt 1: (0, 0), 2: (1, 0), 3: (1, 1); the fans of 1/1 2/2 3/3 4/3 and of
+    # 1/1/2 2/2/2 3/3/2 4/3/1 5/1/1 6/2/1 have them, the faces without vt do not
+    vt = {1: (0, 0), 2: (1, 0), 3: (1, 1)}
+    expected_uv = [[vt[a], vt[b], vt[c]] for a, b, c in
+                   ((1, 2, 3), (1, 3, 3), (1, 2, 3), (1, 3, 3), (1, 3, 1), (1, 1, 2))]
+    assert mesh.has_uv.tolist() == [False, True, True, False, False, False, True, True,
+                                    True, True]
+    assert np.array_equal(mesh.uv[mesh.has_uv], expected_uv)
+    assert np.array_equal(mesh.uv[~mesh.has_uv], np.zeros((4, 3, 2)))
 
 
 def test_groups_and_usemtl_name_the_faces_after_them():
@@ -232,7 +243,8 @@ def test_mtl_keys_as_written():
     read = {name: mtl_material("scene.toml", "shapes[0]", name, table)
             for name, table in keys.items()}
     expected = {   # name: (diffuse, specular, transmission, ior, emission, kind)
-        "matte": ([0.5, 0.4, 0.3], 0, 0, 1.5, 0, "diffuse"),
+        "matte": ([0.5, 0.4, 0.3], 0, 0, 1.5, 0,
+                  "diffuse + glossy (GGX alpha 0.1961 from Ns 50)"),
         "mirror": (0.1, [0.8, 0.7, 0.6], 0, 1.5, 0, "diffuse + mirror"),
         "fresnel_mirror": (0, 0.9, 0, 1.5, 0, "mirror"),
         "clear_glass": (0, 0, [0.9, 1, 0.8], 1.33, 0,
@@ -251,7 +263,13 @@ def test_mtl_keys_as_written():
                           (material.emission, emission)):
             assert np.allclose(got, np.broadcast_to(want, 3), rtol=0, atol=1e-15), name
         assert material.ior == ior and read_kind == kind
-    assert read["matte"][2] == ["Ks (a highlight with illum 2)", "Ka", "Ns", "map_Kd"]
+    # Ks with illum 2 and Ns: a GGX lobe of reflectance Ks, alpha = sqrt(2 / (Ns + 2))
+    matte = read["matte"][0]
+    assert np.array_equal(matte.glossy, [0.2] * 3)
+    assert matte.roughness == pytest.approx(np.sqrt(2 / 52), rel=1e-15)
+    assert not any(read[name][0].glossy.any() for name in expected if name != "matte")
+    # map_Kd is read, not left out here: obj_materials places it or says why it cannot
+    assert read["matte"][2] == ["Ka"]
     assert read["tr_glass"][2] == ["bump"]
     assert not any(read[name][2] for name in ("mirror", "clear_glass", "lamp"))
 
@@ -267,6 +285,33 @@ def test_dark_glass_says_its_numbers(tmp_path):
     material, kind, _ = mtl_material("scene.toml", "shapes[0]", "rightSphere", keys)
     assert np.allclose(material.transmission, 0.1) and material.ior == 2.5
     assert kind == "glass, index 2.5, transmission 0.1 (Tf)"
+
+
+def test_glossy_kd_and_ks_over_one_are_scaled_to_one_and_said(tmp_path):
+    # Kd + Ks = (1.3, 1.2, 1.1), (0.9 in blue once Kd is 0.4 there): each channel over 1
+    # is scaled to sum to 1, the others are kept; the plan's line says where
+    mtl = MTL.replace("Ks 0.5 0.5 0.5\nillum 2", "Ks 0.5 0.5 0.5\nNs 98\nillum 2")
+    obj = write_obj(tmp_path / "things.obj", mtl=mtl.replace("Kd 0.8 0.7 0.6",
+                                                             "Kd 0.8 0.7 0.4"))
+    scene = scene_from_dict(toml_with(obj), path=tmp_path / "scene.toml")
+    white = {m.name: m for m in scene.materials}["things/white"]
+    np.testing.assert_allclose(white.diffuse, [0.8 / 1.3, 0.7 / 1.2, 0.4], rtol=1e-15)
+    np.testing.assert_allclose(white.glossy, [0.5 / 1.3, 0.5 / 1.2, 0.5], rtol=1e-15)
+    assert np.all(white.diffuse + white.glossy <= 1 + 1e-15)
+    assert white.roughness == pytest.approx(np.sqrt(2 / 100))
+    assert ("things/white: 2 triangles, diffuse + glossy (GGX alpha 0.1414 from Ns 98 in "
+            "things.mtl; Kd + Ks = 1.3 1.2 0.9 exceeds 1 in red, green: both scaled down to "
+            "sum to 1 there)") in "\n".join(scene.notes)
+    # without Ns, or with another illum, Ks stays a highlight left out
+    for change, said in (("Ns 98\n", "Ks (a highlight with illum 2 but no Ns)"),
+                         ("illum 2", "Ks (a highlight with illum 1)")):
+        obj = write_obj(tmp_path / "things.obj", mtl=mtl.replace(
+            change, "" if change.startswith("Ns") else "illum 1"))
+        scene = scene_from_dict(toml_with(obj), path=tmp_path / "scene.toml")
+        white = {m.name: m for m in scene.materials}["things/white"]
+        assert not white.glossy.any() and np.array_equal(white.diffuse, [0.8, 0.7, 0.6])
+        assert f"things/white: 2 triangles, diffuse (left out: {said}" in "\n".join(
+            scene.notes)
 
 
 def test_crlf_line_ends_read_as_lf(tmp_path):
@@ -308,6 +353,14 @@ def test_missing_materials_are_grey_and_said(tmp_path):
     ("v 0 0 nan\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "line 1: vertex is NaN or Inf"),
     ("v 0 0 0\nv 1 0 0\nv 0 1 0\ns smooth\nf 1 2 3\n", "line 4: s takes a smoothing"),
     ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/x 2 3\n", "line 4: texture coordinate index 'x'"),
+    ("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/2 3/1\n",
+     "line 5: texture coordinate index 2 refers to no texture coordinate (1 written"),
+    ("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt\nf 1/1 2/1 3/1\n",
+     "line 4: texture coordinate needs 1 number, not []"),
+    ("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 u\nf 1/1 2/1 3/1\n",
+     "line 4: texture coordinate has a value that is not a number"),
+    ("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 inf\nf 1/1 2/1 3/1\n",
+     "line 4: texture coordinate is NaN or Inf"),
     ("v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n", "every triangle has zero area"),
     ("v 0 0 0\n", "holds no face"),
 ])
@@ -382,8 +435,10 @@ def test_the_plan_says_what_was_read(tmp_path, capsys):
     printed = capsys.readouterr().out
     for expected in ("read: shapes[0] (things): things.obj: 10 triangles from 5 faces in 1 "
                      "group(s) (default); corner normals: 30 vn",
-                     "read: shapes[0] (things): things/white: 2 triangles, diffuse (left "
-                     "out: Ks (a highlight with illum 2), Ns, map_Kd)",
+                     "read: shapes[0] (things): things/white: 2 triangles, diffuse + "
+                     "glossy (GGX alpha 0.2182 from Ns 40 in things.mtl; Kd + Ks = 1.3 1.2 "
+                     "1.1 exceeds 1 in red, green, blue: both scaled down to sum to 1 there) "
+                     "(left out: map_Kd wood.png (no face of it has texture coordinates, vt))",
                      "things/chrome: 2 triangles, diffuse + mirror",
                      "things/glass: 2 triangles, glass, index 1.33, transmission 1 (no Tf, "
                      "d or Tr: clear) (left out: Ks (glass reflects as "
@@ -408,19 +463,28 @@ def mitsuba_reference(name, size):
 
 
 def test_mcguires_cornell_box_against_mitsuba():
-    # CornellBox-Original.obj: 32x32, 50k photons, 8 spp, final gathering of 16 rays at
-    # 2 of them. Measured over seeds 1-6: relative MSE 0.0035-0.0042 away from the 12
-    # pixels that see the light, channel means 0.982-1.016 of Mitsuba's; bounds 0.0055 and
-    # 3%. (At the scene's defaults, 128x128: relative MSE 0.0017 over the whole image.)
+    # CornellBox-Original.obj as written: its two boxes are Kd 0, Ks 0.725 0.71 0.68,
+    # Ns 200, illum 2: glossy, GGX alpha 0.0995 (photonmap/glossy.py), and Mitsuba's
+    # reference renders them with the same lobe (a GGX roughconductor). 32x32, 50k photons,
+    # 8 spp, final gathering of 16 rays at 2 of them. Measured over seeds 1-8: relative MSE
+    # 0.0046-0.0056 away from the 12 pixels that see the light, channel means 0.985-1.004
+    # of Mitsuba's. The diffuse Cornell box (scenes/cornell.toml) at the same settings and
+    # seeds: 0.0081-0.0095 (tests/test_glossy.py). Bounds: 0.0070 and 3%.
     scene = load_scene(OBJ_DATA / "CornellBox-Original.toml")
     assert len(scene.triangles) == 36
     assert [light.name for light in scene.area_lights] == ["CornellBox-Original/light"]
+    boxes = [m for m in scene.materials if m.name.endswith("Box")]
+    assert [m.name for m in boxes] == ["CornellBox-Original/shortBox",
+                                       "CornellBox-Original/tallBox"]
+    for box in boxes:
+        assert np.array_equal(box.glossy, [0.725, 0.71, 0.68]) and not box.diffuse.any()
+        assert box.roughness == pytest.approx(np.sqrt(2 / 202), rel=1e-15)
     reference, light = mitsuba_reference("CornellBox-Original", 32)
     result = render(scene, RenderSettings.for_scene(scene, photons=50_000, spp=8,
                                                     gather_spp=2, gather_rays=16, width=32,
                                                     height=32, seed=7, workers=1))
     image = result.image.astype(np.float64)
-    assert relative_mse(image[~light], reference[~light]) < 0.0055
+    assert relative_mse(image[~light], reference[~light]) < 0.0070
     ratio = image[~light].mean(axis=0) / reference[~light].mean(axis=0)
     assert np.all(np.abs(ratio - 1) < 0.03), ratio
 

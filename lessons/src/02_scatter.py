@@ -13,14 +13,17 @@
 # > Choose a random value p ∈ [0,1]. Where p falls in the probability map of the surface
 # > determines whether the photon is reflected, refracted or absorbed."*
 #
-# The code of this step is `photonmap/scatter.py`; it re-uses the renderer's ray tracer,
+# (The scan of that slide is garbled after "Choose a random value p ∈ [0,1].": the words
+# "Where p falls in the probability map" are the transcriber's reconstruction, as the list
+# of corrections at the end of `lessons/LECTURE.md` says.) The code of this step is `photonmap/scatter.py`; it re-uses the renderer's ray tracer,
 # `photonmap/support/trace.py`. In this notebook you will learn
 #
 # 1. what a photon's **path** through the Cornell box looks like, hit by hit;
 # 2. how **Russian roulette** turns a material's reflectances into the probabilities
 #    $p_d, p_s, p_t$ of its outcomes, and that the outcomes really happen that often;
 # 3. why a surviving photon's power is **scaled by $\rho / p$**, and why that keeps the
-#    power of a photon constant while the *number* of photons goes down.
+#    power of a photon's brightest channel constant while the *number* of photons goes
+#    down.
 #
 # Beyond the slides: "reflected" is two outcomes here, diffusely (probability $p_d$) and
 # specularly ($p_s$); with RGB power the probabilities are Jensen's, from the brightest
@@ -89,15 +92,16 @@ plt.show()
 # Each path ends where the roulette absorbed the photon (its last dot) or where it left
 # the box through the open front (a last segment we cannot draw: it hits nothing).
 # The colour a photon carries changes as it goes: here is the power, per RGB channel, of
-# the longest path at each of its hits. Every bounce multiplies the power by
-# $\rho_d / p_d$; the white walls reflect red best, so the photon grows redder, while its
-# brightest channel keeps its value (section 3 says why).
+# the longest path at each of its hits. Every bounce multiplies channel $c$ by
+# $\rho_{d,c} / p_d$, so the wall it bounces off tints it: a white wall, which reflects red
+# best, and the red wall make it redder, the green wall greener. Whichever channel is the
+# brightest keeps the value the photon left the light with (section 3 says why).
 
 # %%
 longest = records.power[path_of == np.argmax(hits)]
-print("bounce    R [uW]    G [uW]    B [uW]")
+print("bounce    R [uW]    G [uW]    B [uW]   brightest")
 for bounce, (r, g, b) in enumerate(longest * 1e6):
-    print(f"{bounce:6d}  {r:8.3f}  {g:8.3f}  {b:8.3f}")
+    print(f"{bounce:6d}  {r:8.3f}  {g:8.3f}  {b:8.3f}   {'RGB'[np.argmax([r, g, b])]}")
 
 # %% [markdown]
 # ## 2. Russian roulette: the probability map of each material
@@ -217,9 +221,13 @@ for name, material in materials.items():
 # %% [markdown]
 # Now the whole box: 50,000 photons from the lamp (`emit.emit_photons`), scattered until
 # each is absorbed or escapes (`scatter.trace_photons`): the chain the renderer runs on
-# each chunk of its photon pass (`photonmap/passes.py`). Left: how
-# many photons are stored at each bounce. Right: the power of each stored photon in its
-# brightest channel, the same at every bounce.
+# each chunk of its photon pass (`photonmap/passes.py`). Left: how many photons are
+# stored at each bounce; the dotted line is how many there would be without roulette,
+# when only the box's open front takes photons away (at the rate this run measures,
+# printed below the plots). Right: the mean power per channel of the photons stored at
+# each bounce (coloured), which drifts towards red as the white walls tint the light, and
+# the power of each photon's brightest channel (black: its least and its largest value at
+# each bounce, one line), the same at every bounce.
 
 # %%
 records, stats = scatter.trace_photons(cornell, tracer,
@@ -227,10 +235,16 @@ records, stats = scatter.trace_photons(cornell, tracer,
 per_bounce = np.bincount(records.bounces)
 peak = records.power.max(axis=1)                         # (records,) brightest channel [W]
 bounce = np.arange(len(per_bounce))
+# Without roulette a photon leaves the box only through its open front. Each photon whose
+# first ray hits the box is stored at bounce 0; the others escaped at once, and the rest
+# of the escapes are of photons that left a wall
+escaped_from_a_wall = stats.escaped - (stats.emitted - per_bounce[0])
+escape_rate = escaped_from_a_wall / stats.diffuse        # of the photons leaving a wall
 
 fig, (left, right) = plt.subplots(1, 2, figsize=(12, 4))
 left.semilogy(bounce, per_bounce, "o-", color="tab:purple", label="stored photons")
-left.axhline(per_bounce[0], color="k", ls=":", label="without roulette (until a cap)")
+left.semilogy(bounce, per_bounce[0] * (1 - escape_rate) ** bounce, "k:",
+              label=f"without roulette: {escape_rate:.0%} escape a bounce")
 left.set(xlabel="bounces before the hit", ylabel="photons stored",
          title="roulette: the number of photons falls geometrically")
 left.grid(True, which="both", alpha=0.3)
@@ -243,6 +257,10 @@ for channel, line_colour in enumerate(("tab:red", "tab:green", "tab:blue")):
 white = materials["white"]["diffuse"][0]
 right.plot(bounce, mean_power[0, 0] * white ** bounce, "k:",
            label=r"R if every photon were scaled by $\rho_d$ (white: %.3f)" % white)
+peak_least = np.array([peak[records.bounces == b].min() for b in bounce]) * 1e6
+peak_largest = np.array([peak[records.bounces == b].max() for b in bounce]) * 1e6
+right.plot(bounce, peak_largest, "-", color="0.6", lw=4, label="brightest channel: largest")
+right.plot(bounce, peak_least, "k--", lw=1.2, label="brightest channel: least")
 right.set(xlabel="bounces before the hit", ylabel="power per photon [µW]",
           ylim=(0, 1.15 * mean_power.max()),
           title="the brightest channel of a photon keeps its power")
@@ -253,27 +271,40 @@ print(f"brightest channel of every stored photon: {peak.min() * 1e6:.4f} to "
       f"{peak.max() * 1e6:.4f} µW")
 print(f"emitted {stats.emitted:,} photons, stored {stats.stored:,}; outcomes: "
       f"{stats.diffuse:,} diffuse, {stats.absorbed:,} absorbed, {stats.escaped:,} escaped")
+print(f"of the {stats.diffuse:,} photons that left a wall, {escaped_from_a_wall:,} escaped "
+      f"through the open front: {escape_rate:.1%}")
 
 # %% [markdown]
 # ## Exercises
 #
-# 1. **Write the step.** `python -m photonmap assignment scatter --out my_scatter.py`
+# 1. **Write the step.** In a folder of your own,
+#
+#        python -m photonmap assignment scatter --out my_scatter.py
+#
 #    writes `photonmap/scatter.py` with the bodies of its physics taken out, each marked
-#    `# Assignment 1B.N` in the code. Write them in this order:
+#    `# Assignment 1B.N` in the code. Write them in this order, and check each as
+#    soon as it is written:
 #
 #    - 1B.1 `roulette_probabilities`: Jensen's $p_d, p_s, p_t$ for RGB power (section 2);
 #    - 1B.2 `roulette`: where $\xi$ falls in the probability map;
 #    - 1B.3 `survivor_power`: $\Phi \rho / p$ (section 3);
 #    - 1B.4 `dielectric_bounce`: glass, reflected with probability $F$, else refracted;
-#    - 1B.5 `scatter_survivors`: the survivors' new directions, power and path type;
-#    - 1B.6 `trace_photons`: the bounce loop, storing at every diffuse hit (section 1).
+#    - 1B.5 `scatter_survivors`: the survivors' new directions, power and path type (they
+#      come grouped by outcome, `group_survivors`, written);
+#    - 1B.6 `trace_photons`: the bounce loop: trace, cache (1C's `cache_photons`),
+#      roulette, scatter, until no photon is left in flight (section 1); the records'
+#      order and the outcomes' counts are kept by `PassLog`, written.
 #
-#    The tests that grade each carry its mark (`@pytest.mark.assignment("1B.2")`). When
+#        python -m photonmap check scatter my_scatter.py
 #
-#        pytest tests/test_scatter.py --impl scatter=my_scatter.py
-#
-#    passes, set `scatter = photonmap.teach.assignment.load_module_file("my_scatter.py")`
-#    in the first code cell and run this notebook again.
+#    checks each function alone, with the reference standing in for the others,
+#    and prints a line for each: passed, FAILED with the first property that failed,
+#    or not written yet (`lessons/README.md` tells the whole walk). When all pass,
+#    load your module in the first code cell
+#    (`scatter = photonmap.teach.assignment.load_module_file("my_scatter.py")`, after
+#    `import photonmap.teach.assignment`) and run this notebook again: the plots must
+#    not change in character. Your instructor runs the same checks with
+#    `pytest tests/test_scatter.py --impl scatter=my_scatter.py`.
 # 2. Replace Jensen's $p_d$ by the mean of $\rho_d$ over the channels. Is the estimate
 #    still unbiased? What happens to the right-hand plot of section 3?
 # 3. The slides store a photon "wherever energy is absorbed"; this code stores one at
@@ -282,5 +313,5 @@ print(f"emitted {stats.emitted:,} photons, stored {stats.stored:,}; outcomes: "
 # 4. Give the red wall $\rho_d = 1$ in every channel. How long is a photon's path now,
 #    on average? Why must a bounce cap exist, and what does `stats.cut_power` tell you?
 #
-# **See also:** `photonmap/scatter.py`, `photonmap/support/optics.py` (mirror, Snell, Fresnel),
+# **See also:** `photonmap/scatter.py`, `photonmap/specular.py` (mirror, Snell, Fresnel),
 # `tests/test_scatter.py`; next lesson: `03_store.ipynb`.

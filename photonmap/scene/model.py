@@ -32,6 +32,13 @@ class Material:
         refraction between them are chosen by the Fresnel equations
     ior : float, index of refraction of a dielectric (the outside is 1)
     emission : (3,) float64, emitted radiance L_e [W / (m^2 sr)]
+    glossy : (3,) float64, a glossy lobe's reflectance rho_g (p_g; beyond the lecture:
+        photonmap/glossy.py)
+    roughness : float, that lobe's width, GGX's alpha
+    texture : scene.texture.Texture or None, T: where a triangle has texture coordinates
+        the diffuse reflectance is ``diffuse * T(u, v)`` (MTL's map_Kd, a TOML texture)
+    glossy_texture, exponent_texture : Texture or None, MTL's map_Ks and map_Ns, read
+        and kept (they multiply Ks and Ns; no pass applies them)
     """
 
     name: str
@@ -40,6 +47,11 @@ class Material:
     transmission: np.ndarray
     ior: float
     emission: np.ndarray
+    glossy: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    roughness: float = 1.0
+    texture: object = None
+    glossy_texture: object = None
+    exponent_texture: object = None
 
     @property
     def is_emissive(self):
@@ -112,8 +124,13 @@ class Scene:
     point_lights : tuple of PointLight
     render : dict, the scene's default render settings
     notes : tuple of str, what reading the files read, assumed and left out (a line each)
-    diffuse, specular, transmission, emission : (M, 3) float64, the materials as tables
-    ior : (M,) float64
+    texture_uv : (m, 3, 2) float64 or None, the texture coordinates of each triangle's
+        corners; None where no triangle is textured
+    textured : (m,) bool or None, the triangle takes its material's texture (it has one,
+        and the triangle has texture coordinates); None where none does
+    diffuse, specular, transmission, emission, glossy : (M, 3) float64, the materials as
+        tables
+    ior, roughness : (M,) float64
     """
 
     name: str
@@ -128,6 +145,8 @@ class Scene:
     point_lights: tuple
     render: dict = field(default_factory=dict)
     notes: tuple = ()
+    texture_uv: np.ndarray = None
+    textured: np.ndarray = None
 
     # The materials as tables, one row per material, made once
 
@@ -152,6 +171,14 @@ class Scene:
         return read_only(np.array([m.ior for m in self.materials], dtype=np.float64))
 
     @cached_property
+    def glossy(self):
+        return read_only(np.array([m.glossy for m in self.materials]).reshape(-1, 3))
+
+    @cached_property
+    def roughness(self):
+        return read_only(np.array([m.roughness for m in self.materials], dtype=np.float64))
+
+    @cached_property
     def is_diffuse(self):
         """(M,) bool: the material has a diffuse part (rho_d > 0): photons are stored on
         it and eye rays shade it."""
@@ -161,6 +188,11 @@ class Scene:
     def is_specular(self):
         """(M,) bool: the material reflects or refracts specularly (rho_s or rho_t > 0)."""
         return read_only((self.specular.max(axis=1) > 0) | (self.transmission.max(axis=1) > 0))
+
+    @cached_property
+    def is_glossy(self):
+        """(M,) bool: the material has a glossy lobe (rho_g > 0, photonmap/glossy.py)."""
+        return read_only(self.glossy.max(axis=1) > 0)
 
     @property
     def lights(self):
@@ -195,6 +227,11 @@ class Scene:
         """Some triangle of the scene reflects or refracts specularly."""
         return bool(np.any(self.is_specular[np.unique(self.triangle_material)]))
 
+    @property
+    def has_glossy(self):
+        """Some triangle of the scene has a glossy lobe."""
+        return bool(np.any(self.is_glossy[np.unique(self.triangle_material)]))
+
     def scaled(self, factor):
         """The same scene with every length multiplied by ``factor``.
 
@@ -217,7 +254,8 @@ class Scene:
                 render[length] = render[length] * factor
         return Scene(self.name, self.path, camera, self.materials, self.shapes,
                      self.triangles * factor, self.vertex_normals, self.triangle_material,
-                     area_lights, point_lights, render, self.notes)
+                     area_lights, point_lights, render, self.notes, self.texture_uv,
+                     self.textured)
 
 
 def read_only(array):
