@@ -35,6 +35,7 @@ from .commands import (command_assignment, command_check, command_converge,
 from .gather import FILTERS
 from .plan import MODES
 from .scene import SceneError
+from .settings import program_default
 from .support.memory import keep_freed_memory
 from .support.parallel import WorkersError
 
@@ -77,25 +78,29 @@ def add_render_options(parser):
                                       "the path of a .toml scene file")
     parser.add_argument("--photons", type=whole_number, metavar="N",
                         help="photons emitted for the global photon map "
-                             "(default: the scene's [render] table, else 200000)")
+                             f"(default: the scene's [render] table, else "
+                             f"{program_default('photons')})")
     parser.add_argument("--k", type=positive_int, metavar="K",
                         help="photons in each radiance estimate, and with final "
                              "gathering about that many in each texel (default: the "
-                             "scene's, else 100)")
+                             f"scene's, else {program_default('k')})")
     parser.add_argument("--spp", type=positive_int, metavar="S",
-                        help="jittered samples per pixel (default: the scene's, else 16)")
+                        help="jittered samples per pixel (default: the scene's, else "
+                             f"{program_default('spp')})")
     parser.add_argument("--gather-spp", type=positive_int, metavar="G",
                         help="how many of the samples per pixel look up the photon map "
-                             "(default: min(spp, 4))")
+                             f"(default: the scene's, else {program_default('gather_spp')})")
     parser.add_argument("--max-radius", type=float, metavar="R",
                         help="the largest gather radius in scene units "
                              "(default: 0.1 x the scene's size)")
     parser.add_argument("--caustic-photons", type=whole_number, metavar="N",
                         help="photons aimed at mirrors and glass for the caustic map "
-                             "(default: the scene's, else 200000; 0: no caustic map)")
+                             f"(default: the scene's, else {program_default('caustic_photons')}; "
+                             "0: no caustic map)")
     parser.add_argument("--gather-rays", type=whole_number, metavar="N",
                         help="final-gathering rays per gather point (default: the "
-                             "scene's, else 0: the global map is looked up directly)")
+                             f"scene's, else {program_default('gather_rays')}; 0: the "
+                             "global map is looked up directly)")
     parser.add_argument("--filter", choices=FILTERS, help="the gather filter "
                                                           "(default: box)")
     parser.add_argument("--size", type=image_size, metavar="WxH",

@@ -99,21 +99,30 @@ def make_plan(scene, settings):
 # The plan's lines, each said from what the plan decided
 
 def settings_line(scene, settings):
-    """Where the settings came from: the program's defaults, the scene's [render] table,
-    and what the options given changed (the settings that differ from the scene's own)."""
+    """Where the settings came from: the program's defaults (settings.DEFAULTS), the
+    scene's [render] table over them, and what the options given changed (each setting
+    that differs from what the scene alone gives)."""
     own = RenderSettings.for_scene(scene).resolved(scene)
-    changed = []
-    for name in RenderSettings.__dataclass_fields__:
-        value = getattr(settings, name)
-        if name != "workers" and value != getattr(own, name):    # workers: same image
-            changed.append(f"{name} {value:,}" if isinstance(value, int) else f"{name} {value}")
-    table = [name for name in scene.render if name in RenderSettings.__dataclass_fields__
-             and getattr(settings, name) == getattr(own, name)]
-    line = "settings: the program's defaults"
-    if table:
-        line = (f"settings: the scene's [render] table ({', '.join(table)}), the program's "
-                "defaults for the rest")
-    return line + (f"; changed by the options: {', '.join(changed)}" if changed else "")
+    names = [name for name in RenderSettings.__dataclass_fields__ if name != "workers"]
+    # (workers is left out: the image does not depend on it)
+    changed = [name for name in names if getattr(settings, name) != getattr(own, name)]
+    from_table = [name for name in scene.render if name in names and name not in changed]
+    if from_table:
+        line = (f"settings: the scene's [render] table ({', '.join(from_table)}), the "
+                "program's defaults for the rest")
+    else:
+        line = "settings: the program's defaults"
+    if changed:
+        given = [setting_words(name, getattr(settings, name)) for name in changed]
+        line += "; changed by the options: " + ", ".join(given)
+    return line
+
+
+def setting_words(name, value):
+    """``photons 500,000``, ``spp 16``, ``filter cone``."""
+    if name.endswith("photons"):
+        return f"{name} {value:,}"
+    return f"{name} {value}"
 
 
 def global_map_lines(scene, settings, plan):

@@ -89,3 +89,11 @@ class RenderSettings:
                        max_radius=self.max_radius or 0.1 * scene.extent,
                        caustic_radius=self.caustic_radius or 0.02 * scene.extent,
                        gather_spp=min(self.gather_spp or min(self.spp, 4), self.spp))
+
+
+def program_default(name):
+    """The program's default of the setting ``name``: :data:`DEFAULTS`' value, else the
+    field's own default (what a scene without a ``[render]`` table renders at)."""
+    if name in DEFAULTS:
+        return DEFAULTS[name]
+    return RenderSettings.__dataclass_fields__[name].default
