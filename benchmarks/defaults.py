@@ -1,7 +1,9 @@
 """The program's defaults: candidate settings, error and seconds, over scenes users bring.
 
-A scene file without a ``[render]`` table (a user's TOML, a bare OBJ) renders at
-``RenderSettings``' own defaults. This benchmark is where they come from. It renders
+A scene file without a ``[render]`` table (a user's TOML, a bare OBJ) renders at the
+program's defaults, ``photonmap.settings.DEFAULTS``. This benchmark is where they come
+from: the candidate of the lowest geometric mean of error x seconds among those that
+reach the bound on every diffuse box (docs/error-vs-time.md). It renders
 every scene of ``SCENES`` with its ``[render]`` table taken away, at every candidate of
 ``CANDIDATES``, in this process (``workers=1``, so CPU seconds count all of the work and
 the candidates share the machine's load over the same stretch of time), and prints
@@ -283,7 +285,6 @@ def main():
         make_references(arguments.scenes, cache)
         return
     candidates = CANDIDATES + [(DEFAULTS_LABEL, program_defaults())]
-    chosen = [candidates[number] for number in arguments.candidates]
     print(f"machine: {machine()}")
     print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     print(f"seeds {arguments.seeds}, one process (workers=1); CPU seconds of render() "
