@@ -10,7 +10,8 @@ from .scatter import DEFAULT_MAX_BOUNCES
 # against independent references and CPU seconds, over the shipped scenes, the public
 # OBJ files of tests/data/obj and scenes of many small triangles; its table is on
 # docs/error-vs-time.md ("The program's defaults").
-DEFAULTS = {"photons": 200_000, "spp": 64, "gather_spp": 4, "gather_rays": 32}
+DEFAULTS = {"photons": 500_000, "k": 100, "spp": 64, "gather_spp": 4, "gather_rays": 32,
+            "caustic_photons": 200_000, "caustic_k": 40}
 
 
 @dataclass(frozen=True)
