@@ -4,17 +4,18 @@ A scene without a ``[render]`` table, a user's TOML or a bare OBJ, renders at th
 program's defaults (``photonmap.settings.DEFAULTS``, chosen by ``benchmarks/defaults.py``
 over the shipped scenes, the public OBJ files and scenes of many small triangles; its
 table is on docs/error-vs-time.md); a scene's own table wins over them key by key, and
-the options given win over both. The plan's first line says which. The error check
-renders McGuire's box from a TOML without a table at the program's defaults against an
-independent reference (Mitsuba 3) and holds it to the bound the shipped scenes reach,
-relative MSE 0.0015 on diffuse boxes.
+the options given win over both. The plan's first line says which. The error checks
+render McGuire's box from a TOML without a table, and cornell's box cut into many small
+triangles, at the program's defaults against independent references (Mitsuba 3) and
+hold them to the bound the shipped scenes reach, relative MSE 0.0015 on diffuse boxes.
+(McGuire's box as a bare OBJ is framed by another camera, for which no reference is
+committed: benchmarks/defaults.py measures it against a cached Mitsuba 3 image.)
 """
 
 import importlib.util
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from photonmap import RenderSettings, load_scene, render
 from photonmap.__main__ import build_parser, main
@@ -73,14 +74,15 @@ def test_defaults_then_the_table_then_the_options_key_by_key(tmp_path):
     assert bare.render == {}
     settings = RenderSettings.for_scene(bare)
     assert {name: getattr(settings, name) for name in DEFAULTS} == DEFAULTS
-    assert settings.k == RenderSettings().k                 # not in DEFAULTS: the field's
+    assert "max_depth" not in DEFAULTS
+    assert settings.max_depth == RenderSettings().max_depth   # not in DEFAULTS: the field's
     # A table of two keys: those from it, every other from the program's defaults
     table_spp = DEFAULTS["spp"] + 7
     scene = load_scene(mcguire_toml(tmp_path, f"spp = {table_spp}\nk = 37"))
     settings = RenderSettings.for_scene(scene)
     assert settings.spp == table_spp and settings.k == 37
     for name, value in DEFAULTS.items():
-        if name != "spp":
+        if name not in ("spp", "k"):
             assert getattr(settings, name) == value, name
     # The options over both; an option not given (None) leaves the table's value
     settings = RenderSettings.for_scene(scene, spp=3, gather_rays=5, k=None)
@@ -177,10 +179,10 @@ def write_fine_cornell(folder):
     return module.write_fine_cornell(folder)
 
 
-@pytest.mark.slow
 def test_many_small_triangles_without_a_table_reach_the_bound(tmp_path):
     # cornell.toml's box as 270,016 triangles of 2 cm (write_fine_cornell.py), no
-    # [render] table: a triangle receives fewer photons than a texel is meant to hold.
+    # [render] table: a triangle receives fewer photons than a texel is meant to hold,
+    # the scene on which cornell's own table misses the bound (docs/error-vs-time.md).
     # Its surfaces are cornell.toml's, so Mitsuba's cornell-256.npy is its reference.
     scene = load_scene(write_fine_cornell(tmp_path))
     assert len(scene.triangles) == 270_016 and scene.render == {}
