@@ -191,3 +191,20 @@ def test_many_small_triangles_without_a_table_reach_the_bound(tmp_path):
     assert result.plan[0] == "settings: the program's defaults"
     assert np.all(np.isfinite(result.image))
     assert relative_mse(result.image, reference) <= BOUND
+
+
+def test_a_time_budgets_plan_says_what_it_changed(tmp_path, capsys):
+    # render --seconds scales the scene's photons and samples per pixel: the budget's
+    # line first, then the settings line naming what the budget changed
+    path = mcguire_toml(tmp_path)
+    status = main(["render", str(path), "--size", "16x16", "--seconds", "2", "--workers",
+                   "1", "--no-progress", "--out", str(tmp_path / "mine.png")])
+    assert status == 0
+    printed = capsys.readouterr().out.splitlines()
+    start = printed.index("plan:")
+    assert printed[start + 1].strip().startswith("time budget 2 s: ")
+    line = printed[start + 2].strip()
+    assert line.startswith("settings: the program's defaults; changed by the options: "
+                           "photons ")
+    changed = [words.split()[0] for words in line.split(": ")[-1].split(", ")]
+    assert "spp" in changed and changed[-2:] == ["width", "height"]
