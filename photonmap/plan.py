@@ -14,6 +14,7 @@ from dataclasses import dataclass, replace
 from .caustics import specular_targets
 from .glossy_passes import plan_line
 from .scatter import CAUSTIC, DIRECT, INDIRECT
+from .settings import RenderSettings
 
 MODES = ("full", "photons")
 ALL_PATHS = (DIRECT, CAUSTIC, INDIRECT)
@@ -87,7 +88,8 @@ def make_plan(scene, settings):
     plan = Plan(global_map, map_paths, min_bounces, final_gathering, caustic_map,
                 caustics_from_global_map, scene.has_specular, not photons_only, (),
                 glossy=scene.has_glossy)
-    lines = ([f"read: {note}" for note in scene.notes]
+    lines = ([settings_line(scene, settings)]
+             + [f"read: {note}" for note in scene.notes]
              + global_map_lines(scene, settings, plan)
              + specular_lines(scene, settings, plan)
              + direct_light_lines(scene, plan))
@@ -95,6 +97,33 @@ def make_plan(scene, settings):
 
 
 # The plan's lines, each said from what the plan decided
+
+def settings_line(scene, settings):
+    """Where the settings came from: the program's defaults (settings.DEFAULTS), the
+    scene's [render] table over them, and what the options given changed (each setting
+    that differs from what the scene alone gives)."""
+    own = RenderSettings.for_scene(scene).resolved(scene)
+    names = [name for name in RenderSettings.__dataclass_fields__ if name != "workers"]
+    # (workers is left out: the image does not depend on it)
+    changed = [name for name in names if getattr(settings, name) != getattr(own, name)]
+    from_table = [name for name in scene.render if name in names and name not in changed]
+    if from_table:
+        line = (f"settings: the scene's [render] table ({', '.join(from_table)}), the "
+                "program's defaults for the rest")
+    else:
+        line = "settings: the program's defaults"
+    if changed:
+        given = [setting_words(name, getattr(settings, name)) for name in changed]
+        line += "; changed by the options: " + ", ".join(given)
+    return line
+
+
+def setting_words(name, value):
+    """``photons 500,000``, ``spp 16``, ``filter cone``."""
+    if name.endswith("photons"):
+        return f"{name} {value:,}"
+    return f"{name} {value}"
+
 
 def global_map_lines(scene, settings, plan):
     if not scene.has_diffuse:

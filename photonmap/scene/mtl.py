@@ -77,9 +77,10 @@ def mtl_material(path, entry, name, keys, source=None):
 
     Returns
     -------
-    (Material, kind, left_out): kind is "diffuse", "mirror", "glass", "glossy" or a
-    mixture joined by " + ", with "emitter" where Ke > 0, and a glossy lobe's alpha and
-    Ns (and any scaling) after it; left_out lists the keys not read.
+    (Material, kind, left_out): kind is "diffuse", "mirror", "glass" (with its index and
+    transmission: :func:`glass_reading`), "glossy" or a mixture joined by " + ", with
+    "emitter" where Ke > 0, and a glossy lobe's alpha and Ns (and any scaling) after it;
+    left_out lists the keys not read.
     """
     written = keys
     keys = {key.lower(): value for key, value in keys.items()}
@@ -114,7 +115,7 @@ def mtl_material(path, entry, name, keys, source=None):
     material = read_material(path, f"{entry} (MTL material {name})", name, table)
     parts = [kind for kind, colour in (("diffuse", material.diffuse),
                                        ("mirror", material.specular),
-                                       ("glass", material.transmission),
+                                       (glass_reading(keys, material), material.transmission),
                                        ("glossy", material.glossy)) if np.any(colour > 0)]
     parts += ["emitter"] if material.is_emissive else []
     kind = " + ".join(parts) or "black"
@@ -254,6 +255,22 @@ def map_words(what, read, mtl_file, material):
         text += (f": Ns times its luminance, GGX alpha {least:.4g} to {largest:.4g} over "
                  "its texels")
     return text + (f" (options left out: {' '.join(options)})" if options else "")
+
+
+def glass_reading(keys, material):
+    """What the glass was read as, and from which keys, so that a dark or odd glass shows
+    why: "glass, index 2.5, transmission 0.1 (Tf)"."""
+    index = f"{material.ior:g}" + ("" if "ni" in keys else " (no Ni)")
+    levels = np.unique(material.transmission)
+    amount = (f"{levels[0]:g}" if len(levels) == 1
+              else "(" + ", ".join(f"{t:g}" for t in material.transmission) + ")")
+    sources = ["Tf"] if "tf" in keys else []
+    if mtl_numbers(keys, "d", [1.0])[0] < 1.0:
+        sources.append("(1 - d)" if sources else "1 - d")
+    elif mtl_numbers(keys, "tr", [0.0])[0] > 0.0:
+        sources.append("Tr")
+    source = " x ".join(sources) or "no Tf, d or Tr: clear"
+    return f"glass, index {index}, transmission {amount} ({source})"
 
 
 def obj_materials(path, entry, obj_file, mesh):
