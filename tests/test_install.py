@@ -31,10 +31,15 @@ def setuptools_table():
 
 
 def test_every_package_of_photonmap_is_listed():
-    # pyproject lists the packages (package-dir needs it): a new sub-package must be added
+    # pyproject lists the packages (package-dir needs it): a new sub-package must be added,
+    # and so must each folder of scenes/ that holds package data (setuptools warns of a
+    # data folder that is not listed)
     found = {".".join(init.parent.relative_to(ROOT).parts)
              for init in (ROOT / "photonmap").rglob("__init__.py")}
-    assert set(setuptools_table()["packages"]) == found | {"photonmap.scenes", "photonmap.data"}
+    scene_folders = {f"photonmap.scenes.{folder.name}" for folder in SCENE_DIR.iterdir()
+                     if folder.is_dir() and folder.name != "__pycache__"}
+    assert set(setuptools_table()["packages"]) == (found | {"photonmap.scenes", "photonmap.data"}
+                                                   | scene_folders)
 
 
 def test_every_file_a_scene_reads_is_package_data():
