@@ -21,6 +21,7 @@ from photonmap import RenderSettings, load_scene, render
 from photonmap.__main__ import build_parser, main
 from photonmap.commands import settings_from
 from photonmap.plan import make_plan
+from photonmap.measure.converge import block_average
 from photonmap.settings import DEFAULTS, program_default
 from photonmap.support.image import relative_mse
 
@@ -169,6 +170,21 @@ def test_mcguires_box_from_a_toml_without_a_table_reaches_the_bound(tmp_path):
     assert reference.shape == result.image.shape
     assert np.all(np.isfinite(result.image))
     assert relative_mse(result.image, reference) <= BOUND
+
+
+def test_mcguires_box_as_a_bare_obj_reaches_the_bound():
+    # CornellBox-Original.obj given alone: no scene file, photonmap's framing of a bare
+    # OBJ and the program's defaults, against Mitsuba 3 rendering the same reading of it
+    # (tests/data/obj/README.md), block-averaged to 128x128 to keep the test short
+    scene = load_scene(OBJ_DATA / "CornellBox-Original.obj")
+    reference = np.load(OBJ_DATA / "CornellBox-Original-bare-mitsuba.npy").astype(np.float64)
+    assert reference.shape == (scene.camera.height, scene.camera.width, 3)
+    settings = RenderSettings.for_scene(scene, width=128, height=128)
+    result = render(scene, settings)
+    assert result.plan[0] == ("settings: the program's defaults; changed by the options: "
+                              "width 128, height 128")
+    assert np.all(np.isfinite(result.image))
+    assert relative_mse(result.image, block_average(reference, 128, 128, "reference")) <= BOUND
 
 
 def write_fine_cornell(folder):

@@ -40,6 +40,8 @@ DATA = Path(__file__).resolve().parent
 REFERENCES = {   # name: (scene, file written, width, height)
     "CornellBox-Original": (DATA / "obj" / "CornellBox-Original.toml",
                             DATA / "obj" / "CornellBox-Original-mitsuba.npy", 128, 128),
+    "CornellBox-Original-bare": (DATA / "obj" / "CornellBox-Original.obj",
+                                 DATA / "obj" / "CornellBox-Original-bare-mitsuba.npy", 256, 256),
     "cornell_box": (DATA / "obj" / "cornell_box.toml",
                     DATA / "obj" / "cornell_box-mitsuba.npy", 128, 128),
     "cornell-twosided": ("cornell", DATA / "cornell-twosided-256.npy", 256, 256),
