@@ -274,6 +274,19 @@ def test_mtl_keys_as_written():
     assert not any(read[name][2] for name in ("mirror", "clear_glass", "lamp"))
 
 
+def test_an_index_or_a_filter_on_a_material_that_is_not_glass_is_said_left_out():
+    # Ni and Tf act on glass alone; on a diffuse, mirror or glossy material (McGuire's
+    # boxes carry Ni 1.44) they are read over, and the plan says so
+    grey = ["0.5", "0.5", "0.5"]
+    mirror = {"Kd": ["0.1", "0.1", "0.1"], "Ks": ["0.8", "0.8", "0.8"], "illum": ["3"]}
+    for keys, left_out in (({"Kd": grey, "Ni": ["1.44"]}, ["Ni (not glass)"]),
+                           (dict(mirror, Tf=grey, Ni=["2"]), ["Tf (not glass)", "Ni (not glass)"]),
+                           ({"Kd": grey, "Ni": ["1.44"], "illum": ["7"]}, [])):
+        material, kind, said = mtl_material("scene.toml", "shapes[0]", "m", keys)
+        assert said == left_out, keys
+        assert ("glass" in kind) == (not left_out)
+
+
 def test_dark_glass_says_its_numbers(tmp_path):
     # McGuire's CornellBox-Sphere.mtl, rightSphere as written: illum 7 with Tf 0.1 reads
     # as glass that passes a tenth of the light, and the reading says so and why

@@ -99,7 +99,11 @@ def mtl_material(path, entry, name, keys, source=None):
     table = {"diffuse": kd, "emission": ke, "ior": ni}
     glossy_note = ""
     left_out = [key for key in written if key.lower() not in MTL_KEYS + tuple(MAP_KEYS)]
-    if illum in (4, 6, 7) or d < 1.0 or tr > 0.0:
+    glass = illum in (4, 6, 7) or d < 1.0 or tr > 0.0
+    if not glass:
+        # the index and the transmission filter are read for glass alone
+        left_out += [f"{key} (not glass)" for key in written if key.lower() in ("ni", "tf")]
+    if glass:
         transparency = 1.0 - d if d < 1.0 else (tr if tr > 0.0 else 1.0)
         table["transmission"] = [transparency * t for t in tf]
         table["diffuse"] = [(1.0 - transparency) * k for k in kd]
