@@ -252,7 +252,7 @@ def lobe_words(material):
     range of alpha its map_Ns gives and where map_Ks varies its reflectance."""
     least, largest = roughness_range(material)
     alpha = f"alpha {least:.3g}" if least == largest else (
-        f"alpha {least:.3g} to {largest:.3g} by map_Ns")
+        f"alpha {least:.4g} to {largest:.4g} by map_Ns")
     maps = "; rho_g by map_Ks" if material.glossy_texture is not None else ""
     return f"{material.name} ({alpha}{maps})"
 

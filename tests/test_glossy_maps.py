@@ -147,7 +147,7 @@ def test_a_bare_obj_with_every_kind_of_map_says_each_one_read_and_left_out(tmp_p
             "(16x8 texels, sRGB); map_Ks ks-checker.png left out (no glossy lobe: Ks and Ns "
             "with illum 2) (left out: Ka, bump, map_Ka, disp)" in scene.notes), scene.notes
     plan = make_plan(scene, RenderSettings.for_scene(scene)).lines
-    assert any(line.startswith("glossy lobes: bare/floor (alpha 0.145 to 0.256 by map_Ns; "
+    assert any(line.startswith("glossy lobes: bare/floor (alpha 0.1452 to 0.2557 by map_Ns; "
                                "rho_g by map_Ks); eye rays") for line in plan), plan
 
 
