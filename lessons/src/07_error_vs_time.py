@@ -134,10 +134,13 @@ plt.show()
 #   pass's photons: its variance falls as the passes add up and its bias as the radius
 #   shrinks, so the method is consistent. The bias falls slowly, though: with
 #   $\alpha = 2/3$ the radius shrinks as $P^{-1/6}$ after $P$ passes, and the bias left is
-#   the light blurred over that radius where it changes abruptly, at a shadow's edge.
+#   the light blurred over that radius where it changes abruptly: at the image's edges,
+#   the light's rim and where surfaces meet or end.
 #   What a measured bias² keeps besides, whatever the method, is the reference's own
-#   noise and any difference between the scene the reference was rendered from and ours
-#   (`docs/error-vs-time.md` has both for the full image).
+#   noise and any difference between the scene the reference was rendered from and ours.
+#   `benchmarks/ppm_bias.py` separates the three at full size (its table is in
+#   `docs/error-vs-time.md`): away from the edges the bias is gone after a few passes;
+#   at the edges it falls more slowly than the radius, for a reason not yet known.
 
 # %% tags=["measured"]
 fig, axes = plt.subplots(1, len(rows), figsize=(15, 3.8), sharex=True, sharey=True)
