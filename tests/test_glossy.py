@@ -21,7 +21,7 @@ from scipy import interpolate, stats
 from photonmap import glossy, glossy_passes, load_scene
 from photonmap.direct import direct_light
 from photonmap.measure.reference import path_trace
-from photonmap.render import RenderSettings, render
+from photonmap.render import render
 from photonmap.emit import Photons
 from photonmap.scatter import trace_photons
 from photonmap.scene import scene_from_dict
@@ -29,6 +29,8 @@ from photonmap.scene.mtl import roughness_from_shininess
 from photonmap.support.image import relative_mse
 from photonmap.support.sampling import normalize
 from photonmap.support.trace import RayTracer
+
+from mitsuba_checks import check_settings, reference_blocks
 
 DATA = Path(__file__).parent / "data"
 
@@ -452,15 +454,6 @@ def test_the_direct_light_of_a_mapped_lobe_is_its_texels():
 
 # A glossy scene against Mitsuba 3 (tests/data/cornell-glossy-128.npy, tests/data/README.md)
 
-def mitsuba_blocks(size):
-    """The glossy box's Mitsuba image at size x size (block means), and the pixels that see
-    the light (their jittered samples on its edge are the jitter's noise)."""
-    reference = np.load(DATA / "cornell-glossy-128.npy").astype(np.float64)
-    factor = reference.shape[0] // size
-    blocks = reference.reshape(size, factor, size, factor, 3)
-    return blocks.mean(axis=(1, 3)), blocks.max(axis=(1, 3, 4)) > 2.0
-
-
 def test_glossy_cornell_box_against_mitsuba():
     # 32x32, 50k photons, 8 spp, final gathering of 16 rays at 2 of them (the settings of
     # tests/test_obj.py's Mitsuba checks). Over seeds 1-8, away from the pixels that see
@@ -469,10 +462,8 @@ def test_glossy_cornell_box_against_mitsuba():
     # same settings and seeds: 0.0081-0.0095. Bound: the diffuse box's largest, 0.0095,
     # and 2.5% on the means.
     scene = load_scene(DATA / "cornell-glossy.toml")
-    reference, light = mitsuba_blocks(32)
-    result = render(scene, RenderSettings.for_scene(scene, photons=50_000, spp=8,
-                                                    gather_spp=2, gather_rays=16, width=32,
-                                                    height=32, seed=3, workers=1))
+    reference, light = reference_blocks(DATA / "cornell-glossy-128.npy")
+    result = render(scene, check_settings(scene, seed=3))
     image = result.image.astype(np.float64)
     assert relative_mse(image[~light], reference[~light]) < 0.0095
     ratio = image[~light].mean(axis=0) / reference[~light].mean(axis=0)
@@ -495,7 +486,7 @@ def test_path_tracer_agrees_with_mitsuba_on_the_glossy_box():
     # means 0.997-0.999 of Mitsuba's. Bounds: 1.3 standard errors and 1%.
     scene = load_scene(DATA / "cornell-glossy.toml")
     result = path_trace(scene, 512, seed=5, width=32, height=32, workers=2)
-    reference, _ = mitsuba_blocks(32)
+    reference, _ = reference_blocks(DATA / "cornell-glossy-128.npy")
     image = result.image.astype(np.float64)
     blocks = image.reshape(8, 4, 8, 4, 3).mean(axis=(1, 3))
     expected = reference.reshape(8, 4, 8, 4, 3).mean(axis=(1, 3))

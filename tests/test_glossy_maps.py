@@ -30,6 +30,8 @@ from photonmap.scene.texture import glossy_lobe, srgb_to_linear
 from photonmap.support.image import relative_mse
 from photonmap.support.trace import RayTracer
 
+from mitsuba_checks import check_settings, reference_blocks
+
 DATA = Path(__file__).parent / "data"
 KS_BYTES = np.array([[[255, 0, 0], [0, 255, 0]], [[0, 0, 255], [128, 128, 128]]], np.uint8)
 NS_BYTES = np.array([[[255, 255, 255], [255, 0, 0]], [[0, 255, 0], [0, 0, 0]]], np.uint8)
@@ -260,15 +262,6 @@ def test_the_path_tracer_sees_the_glossy_plane_within_its_standard_errors():
 
 # A glossy map_Ks against Mitsuba 3 reading the same files (tests/data/obj/README.md)
 
-def mitsuba_reference(path, size):
-    """A 128x128 Mitsuba reference at size x size (block means), and the pixels that see
-    the light."""
-    reference = np.load(path).astype(np.float64)
-    factor = reference.shape[0] // size
-    blocks = reference.reshape(size, factor, size, factor, 3)
-    return blocks.mean(axis=(1, 3)), blocks.max(axis=(1, 3, 4)) > 2.0
-
-
 def test_a_floor_with_map_ks_against_mitsuba_reading_the_same_files():
     # glossy-floor.obj, its MTL and ks-checker.png as Mitsuba 3 reads them itself (its
     # OBJ reader, a bitmap for the lobe's reflectance), against photonmap at 32x32, 50k
@@ -279,10 +272,8 @@ def test_a_floor_with_map_ks_against_mitsuba_reading_the_same_files():
     # (seed 3): 0.0122, and means 1.07 of Mitsuba's. Bounds: the diffuse box's largest,
     # 0.0095, and 2.5% on the means.
     scene = load_scene(DATA / "obj" / "glossy-floor.toml")
-    reference, light = mitsuba_reference(DATA / "obj" / "glossy-floor-mitsuba.npy", 32)
-    result = render(scene, RenderSettings.for_scene(scene, photons=50_000, spp=8,
-                                                    gather_spp=2, gather_rays=16, width=32,
-                                                    height=32, seed=3, workers=1))
+    reference, light = reference_blocks(DATA / "obj" / "glossy-floor-mitsuba.npy")
+    result = render(scene, check_settings(scene, seed=3))
     image = result.image.astype(np.float64)
     assert relative_mse(image[~light], reference[~light]) < 0.0095
     ratio = image[~light].mean(axis=0) / reference[~light].mean(axis=0)

@@ -16,6 +16,8 @@ from photonmap.scene.obj import read_obj
 from photonmap.support.image import relative_mse
 from photonmap.support.trace import RayTracer
 
+from mitsuba_checks import check_settings, reference_blocks
+
 MTL = """\
 newmtl white
 Kd 0.8 0.7 0.6
@@ -465,16 +467,6 @@ def test_the_plan_says_what_was_read(tmp_path, capsys):
 # Public OBJ scenes as users bring them, against Mitsuba 3 rendering the same triangles
 # and materials (tests/data/obj/README.md: sources, licences, the references)
 
-def mitsuba_reference(name, size):
-    """The Mitsuba image at size x size (block means of its 128x128 pixels), and the
-    pixels that see an emitter (their few jittered samples on the light's edge are noise
-    of the jitter, not of the photon map)."""
-    reference = np.load(OBJ_DATA / f"{name}-mitsuba.npy").astype(np.float64)
-    factor = reference.shape[0] // size
-    blocks = reference.reshape(size, factor, size, factor, 3)
-    return blocks.mean(axis=(1, 3)), (blocks.max(axis=(1, 3, 4)) > 2.0)
-
-
 def test_mcguires_cornell_box_against_mitsuba():
     # CornellBox-Original.obj as written: its two boxes are Kd 0, Ks 0.725 0.71 0.68,
     # Ns 200, illum 2: glossy, GGX alpha 0.0995 (photonmap/glossy.py), and Mitsuba's
@@ -492,10 +484,8 @@ def test_mcguires_cornell_box_against_mitsuba():
     for box in boxes:
         assert np.array_equal(box.glossy, [0.725, 0.71, 0.68]) and not box.diffuse.any()
         assert box.roughness == pytest.approx(np.sqrt(2 / 202), rel=1e-15)
-    reference, light = mitsuba_reference("CornellBox-Original", 32)
-    result = render(scene, RenderSettings.for_scene(scene, photons=50_000, spp=8,
-                                                    gather_spp=2, gather_rays=16, width=32,
-                                                    height=32, seed=7, workers=1))
+    reference, light = reference_blocks(OBJ_DATA / "CornellBox-Original-mitsuba.npy")
+    result = render(scene, check_settings(scene, seed=7))
     image = result.image.astype(np.float64)
     assert relative_mse(image[~light], reference[~light]) < 0.0070
     ratio = image[~light].mean(axis=0) / reference[~light].mean(axis=0)
@@ -519,7 +509,7 @@ def test_tinyobjloaders_cornell_box_against_mitsuba():
     light = materials["cornell_box/light"]                         # d 0.8, Ni 1.25, no Ke
     assert np.allclose(light.transmission, 0.2) and np.allclose(light.diffuse, 0.8)
     assert light.ior == 1.25 and not light.is_emissive
-    reference, _ = mitsuba_reference("cornell_box", 32)
+    reference, _ = reference_blocks(OBJ_DATA / "cornell_box-mitsuba.npy")
     result = render(scene, RenderSettings.for_scene(scene, photons=20_000, spp=8,
                                                     gather_spp=2, gather_rays=16, width=32,
                                                     height=32, seed=4, workers=1))

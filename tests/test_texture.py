@@ -32,6 +32,8 @@ from photonmap.support.image import linear_to_srgb, relative_mse
 from photonmap.support.sampling import sample_uniform_sphere
 from photonmap.support.trace import RayTracer
 
+from mitsuba_checks import check_settings, reference_blocks
+
 DATA = Path(__file__).parent / "data"
 
 
@@ -523,15 +525,6 @@ def test_the_path_tracer_sees_the_textured_plane_within_its_standard_errors():
     assert np.mean(np.abs(z) > stats.t.isf(0.009 / 2, REPLICATES - 1)) < 0.02
 
 
-def mitsuba_reference(name, size):
-    """tests/data/obj/NAME-mitsuba.npy at size x size (block means of its 128x128), and
-    the pixels that see the light."""
-    reference = np.load(DATA / "obj" / f"{name}-mitsuba.npy").astype(np.float64)
-    factor = reference.shape[0] // size
-    blocks = reference.reshape(size, factor, size, factor, 3)
-    return blocks.mean(axis=(1, 3)), blocks.max(axis=(1, 3, 4)) > 2.0
-
-
 @pytest.mark.parametrize("name, bound", [("textured-box", 0.0055),
                                          ("textured-box-flat", 0.0040)])
 def test_the_textured_box_against_mitsuba_reading_the_same_files(name, bound):
@@ -546,10 +539,8 @@ def test_the_textured_box_against_mitsuba_reading_the_same_files(name, bound):
     # texture's spread within pixels and across gather rays, not a bias. Bounds 0.0055
     # and 0.0040, 3%.
     scene = load_scene(DATA / "obj" / f"{name}.toml")
-    reference, light = mitsuba_reference(name, 32)
-    result = render(scene, RenderSettings.for_scene(scene, photons=50_000, spp=8,
-                                                    gather_spp=2, gather_rays=16, width=32,
-                                                    height=32, seed=3, workers=1))
+    reference, light = reference_blocks(DATA / "obj" / f"{name}-mitsuba.npy")
+    result = render(scene, check_settings(scene, seed=3))
     image = result.image.astype(np.float64)
     assert relative_mse(image[~light], reference[~light]) < bound
     ratio = image[~light].mean(axis=0) / reference[~light].mean(axis=0)
