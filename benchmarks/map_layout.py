@@ -46,6 +46,12 @@ class PlainMap:
     def normal_of(self, index):
         return self.normal[index]
 
+    def nearest(self, position, k, max_radius, *, workers=-1):
+        """The look-up of ``store.PhotonMap.nearest``, on this map's tree."""
+        distance, index = self.tree.query(position, k=k, distance_upper_bound=max_radius,
+                                          workers=workers)
+        return distance.reshape(len(position), k), index.reshape(len(position), k)
+
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
