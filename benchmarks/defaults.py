@@ -67,7 +67,7 @@ from photonmap.measure.closed_form import exact_image  # noqa: E402
 from photonmap.measure.converge import block_average  # noqa: E402
 from photonmap.scene import SCENE_DIR, list_scenes  # noqa: E402
 from photonmap.scene.read import scene_from_dict  # noqa: E402
-from photonmap.support.image import relative_mse  # noqa: E402
+from photonmap.support.image import RELATIVE_OFFSET, relative_mse  # noqa: E402
 from scipy.ndimage import maximum_filter  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -127,7 +127,6 @@ SCENES = {
 # not a diffuse box of the shipped kind, so the bound is not asked of it.
 # cornell-archive.toml is left out: it renders cornell.toml's image bit for bit.
 MITSUBA_RUNS = 8
-RELATIVE_OFFSET = 0.01          # relative_mse's
 NOISY_PIXEL = 1e-3              # a reference pixel's own relative MSE above which it is
 MARGIN = 4                      # left out, with the pixels within MARGIN of it
 CAUSTIC_SHARE = 0.02            # so is a pixel whose caustic term is this share of it

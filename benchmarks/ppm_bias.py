@@ -29,16 +29,17 @@ import numpy as np
 from scipy.ndimage import maximum_filter, minimum_filter
 
 from photonmap import load_scene
+from photonmap.measure.converge import REFERENCE_NOISE
 from photonmap.measure.progressive import ProgressiveSettings, progressive_passes
+from photonmap.support.image import RELATIVE_OFFSET
 
 DATA = Path(__file__).resolve().parent.parent / "tests" / "data"
 # reference: (file, its own relative MSE, tests/data/README.md)
 REFERENCES = {
-    "Mitsuba's cornell_box (one-sided)": (DATA / "cornell-256.npy", 4.0e-5),
+    "Mitsuba's cornell_box (one-sided)": (DATA / "cornell-256.npy", REFERENCE_NOISE["cornell"]),
     "photonmap's reading (two-sided)": (DATA / "cornell-twosided-256.npy", 4.4e-5),
 }
 EDGE_CONTRAST = 1.5
-RELATIVE_OFFSET = 0.01      # support.image.relative_mse's
 
 
 def readings(scene, seed, passes, photons):

@@ -43,7 +43,7 @@ import numpy as np
 
 from .closed_form import exact_image
 from .report import METHODS, Measurement, plot, table_header, table_row, write_csv
-from ..support.image import read_image, relative_mse, rmse, save_image
+from ..support.image import RELATIVE_OFFSET, read_image, relative_mse, rmse, save_image
 from .progressive import ProgressiveSettings, progressive_passes
 from .reference import path_trace, sample_passes
 from ..render import RenderSettings, render
@@ -57,7 +57,6 @@ REFERENCE_NOISE = {"cornell": 4e-5, "cornell-spheres": 2.7e-4}   # their own rel
 FIRST_PHOTONS = 31_250          # the photon counts of the render methods: 31,250 x 4^i
 PHOTON_STEP = 4
 FIRST_GATHER_RAYS = 8           # final gathering's rays per gather point: 8 x 2^i
-RELATIVE_OFFSET = 0.01          # the 0.01 of image.relative_mse
 REFERENCE_SEED = 1_000_003      # a reference made here never shares the methods' seeds
 
 

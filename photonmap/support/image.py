@@ -138,7 +138,10 @@ def rmse(image, reference):
     return float(np.sqrt(np.mean((np.asarray(image, np.float64) - reference) ** 2)))
 
 
-def relative_mse(image, reference, offset=0.01):
+RELATIVE_OFFSET = 0.01      # relative_mse's offset: keeps dark pixels from dominating
+
+
+def relative_mse(image, reference, offset=RELATIVE_OFFSET):
     """mean((x - ref)^2 / (ref^2 + offset)) over all pixels and channels."""
     reference = np.asarray(reference, dtype=np.float64)
     return float(np.mean((np.asarray(image, np.float64) - reference) ** 2
