@@ -31,6 +31,7 @@ from photonmap.support.image import relative_mse
 from photonmap.support.trace import RayTracer
 
 from mitsuba_checks import check_settings, reference_blocks
+from scene_files import write_quads
 
 DATA = Path(__file__).parent / "data"
 KS_BYTES = np.array([[[255, 0, 0], [0, 255, 0]], [[0, 0, 255], [128, 128, 128]]], np.uint8)
@@ -43,18 +44,7 @@ def write_glossy_quads(tmp_path, maps="map_Ks ks.png\nmap_Ns ns.png\n"):
     (x, y), the second (x in [2, 3]) none."""
     Image.fromarray(KS_BYTES).save(tmp_path / "ks.png")
     Image.fromarray(NS_BYTES).save(tmp_path / "ns.png")
-    (tmp_path / "quads.mtl").write_text("newmtl wood\nKd 0.3 0.3 0.3\nKs 0.6 0.6 0.6\n"
-                                        "Ns 100\nillum 2\n" + maps)
-    (tmp_path / "quads.obj").write_text(
-        "mtllib quads.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 0 0\nv 3 0 0\nv 3 1 0\n"
-        "v 2 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nusemtl wood\nf 1/1 2/2 3/3 4/4\n"
-        "f 5 6 7 8\n")
-    scene_file = tmp_path / "quads.toml"
-    scene_file.write_text(
-        '[camera]\nposition = [1.5, 0.5, 4]\nlook_at = [1.5, 0.5, 0]\nfov = 60\nwidth = 8\n'
-        'height = 8\n[[shapes]]\nname = "quads"\ntype = "mesh"\nfile = "quads.obj"\n'
-        '[[lights]]\nposition = [1.5, 0.5, 2]\nintensity = 1\n')
-    return scene_file
+    return write_quads(tmp_path, "Kd 0.3 0.3 0.3\nKs 0.6 0.6 0.6\nNs 100\nillum 2\n" + maps)
 
 
 def hits_straight_down(scene, points):

@@ -32,6 +32,7 @@ from photonmap.support.image import linear_to_srgb, relative_mse
 from photonmap.support.sampling import sample_uniform_sphere
 from photonmap.support.trace import RayTracer
 
+import scene_files
 from mitsuba_checks import check_settings, reference_blocks
 
 DATA = Path(__file__).parent / "data"
@@ -384,19 +385,10 @@ def test_the_reflectance_at_a_hit_is_kd_times_the_texture_there():
 
 
 def write_quads(tmp_path, texture_lines):
-    """Two unit quads of material "wood", the first with vt, the second without."""
+    """Two unit quads of material "wood" (Kd 0.5 and ``texture_lines``, wood.png a grey
+    2 x 2 image), the first with vt, the second without."""
     Image.fromarray(np.full((2, 2, 3), 128, np.uint8)).save(tmp_path / "wood.png")
-    (tmp_path / "quads.mtl").write_text("newmtl wood\nKd 0.5 0.5 0.5\n" + texture_lines)
-    (tmp_path / "quads.obj").write_text(
-        "mtllib quads.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 0 0\nv 3 0 0\nv 3 1 0\n"
-        "v 2 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nusemtl wood\nf 1/1 2/2 3/3 4/4\n"
-        "f 5 6 7 8\n")
-    scene_file = tmp_path / "quads.toml"
-    scene_file.write_text(
-        '[camera]\nposition = [1.5, 0.5, 4]\nlook_at = [1.5, 0.5, 0]\nfov = 60\nwidth = 8\n'
-        'height = 8\n[[shapes]]\nname = "quads"\ntype = "mesh"\nfile = "quads.obj"\n'
-        '[[lights]]\nposition = [1.5, 0.5, 2]\nintensity = 1\n')
-    return scene_file
+    return scene_files.write_quads(tmp_path, "Kd 0.5 0.5 0.5\n" + texture_lines)
 
 
 def test_an_mtl_texture_goes_on_the_faces_with_vt_and_the_plan_says_so(tmp_path):
