@@ -100,9 +100,6 @@ def mtl_material(path, entry, name, keys, source=None):
     glossy_note = ""
     left_out = [key for key in written if key.lower() not in MTL_KEYS + tuple(MAP_KEYS)]
     glass = illum in (4, 6, 7) or d < 1.0 or tr > 0.0
-    if not glass:
-        # the index and the transmission filter are read for glass alone
-        left_out += [f"{key} (not glass)" for key in written if key.lower() in ("ni", "tf")]
     if glass:
         transparency = 1.0 - d if d < 1.0 else (tr if tr > 0.0 else 1.0)
         table["transmission"] = [transparency * t for t in tf]
@@ -116,6 +113,9 @@ def mtl_material(path, entry, name, keys, source=None):
     elif any(k > 0 for k in ks):
         without = " but no Ns" if illum == 2 else ""
         left_out.insert(0, f"Ks (a highlight with illum {illum}{without})")
+    if not glass:
+        # the index and the transmission filter act on glass alone
+        left_out += [f"{key} (not glass)" for key in written if key.lower() in ("ni", "tf")]
     material = read_material(path, f"{entry} (MTL material {name})", name, table)
     parts = [kind for kind, colour in (("diffuse", material.diffuse),
                                        ("mirror", material.specular),
